@@ -81,3 +81,18 @@ def test_help_names_every_parameter_with_its_unit():
     assert result.returncode == 0
     assert "bond.tensile_strength [Pa]" in result.stdout
     assert "bond.friction_angle [deg]" in result.stdout
+
+
+@pytest.mark.parametrize(("options", "names"), [
+    (["--vtk-steps", "100,-5", "--vtk", "v"], ["--vtk-steps", "100,-5", ">= 0"]),
+    (["--vtk-steps", "ten", "--vtk", "v"], ["--vtk-steps", "ten", "step numbers"]),
+    (["--vtk-steps", "100"], ["--vtk-steps", "100", "--vtk DIR"]),
+    (["--vtk", "v", "--vtk-every", "-1"], ["--vtk-every", "-1", ">= 0"]),
+])
+def test_bad_picture_options_exit_2_before_anything_runs(tmp_path, options, names):
+    result = bpmpipe("ucs", *options, "--out", "run.nc", cwd=tmp_path)
+    assert result.returncode == 2
+    message = result.stderr.strip().splitlines()[-1]
+    for name in names:
+        assert name in message, message
+    assert list(tmp_path.iterdir()) == []

@@ -9,6 +9,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from bpmpipe import params as parameters
 from bpmpipe.errors import FileInputError, InputError, SimulationError
 
@@ -74,6 +76,64 @@ def _check_out(path, option):
         raise FileInputError(option, path, "is a folder; give a file name")
 
 
+def _step_list(text):
+    try:
+        steps = tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected step numbers like 20000,30000, got "
+                                         f"{text!r}") from None
+    if not steps or min(steps) < 0:
+        raise argparse.ArgumentTypeError(f"expected step numbers >= 0, got {text!r}")
+    return steps
+
+
+def add_picture_options(p):
+    """``--cracks``, ``--vtk``, ``--vtk-every`` and ``--vtk-steps`` of the virtual tests."""
+    p.add_argument("--cracks", metavar="FILE",
+                   help="crack pattern to write (.png): broken bonds coloured by mode")
+    p.add_argument("--vtk", metavar="DIR",
+                   help="write VTK snapshots (.vtu + .pvd for ParaView) into this folder: "
+                        "the first sample, the chosen steps and the final state")
+    p.add_argument("--vtk-steps", type=_step_list, default=(), metavar="N,N,...",
+                   help="model steps to write VTK snapshots at (as the run file's curve "
+                        "step column; taken at the first sample at or after each)")
+    p.add_argument("--vtk-every", type=int, default=0, metavar="N",
+                   help="also a VTK snapshot every N steps (default 0: none)")
+
+
+def picture_series(args, prefix):
+    """Check the picture options; the VTK observer of the test (or None)."""
+    from bpmpipe.viz.vtk import VtkSeries
+
+    _check_out(args.cracks, "--cracks")
+    if args.vtk_every < 0:
+        raise InputError("--vtk-every", args.vtk_every, "must be >= 0 steps")
+    if args.vtk is not None and Path(args.vtk).is_file():
+        raise InputError("--vtk", args.vtk, "is a file; give a folder")
+    if args.vtk is None and (args.vtk_steps or args.vtk_every):
+        raise InputError("--vtk-steps/--vtk-every", args.vtk_steps or args.vtk_every,
+                         "need --vtk DIR to write into")
+    if args.vtk is None:
+        return None
+    return VtkSeries(args.vtk, prefix, args.vtk_every, args.vtk_steps)
+
+
+def write_pictures(args, series, model, breaks, shape, test):
+    """The final VTK snapshot and the crack PNG (collective under MPI; rank 0 writes)."""
+    if series is not None:
+        series.write(model)
+    if not args.cracks:
+        return
+    p, k, d = model.particles, model.n_owned, model.domain
+    pos = np.concatenate([d.gather(p.pos[:k, c])[:, None] for c in range(3)], axis=1)
+    radius, held = d.gather(p.radius[:k]), d.gather(p.driven[:k]) > 0
+    if d.rank == 0:
+        from bpmpipe.viz.crack_png import plot_crack_pattern
+
+        plot_crack_pattern(args.cracks, breaks, pos, radius, shape,
+                           f"{test}: {len(breaks['mode'])} broken bonds", held=held)
+
+
 def cmd_genesis(args):
     from bpmpipe.data.provenance import provenance
     from bpmpipe.specimen.genesis import make_specimen
@@ -108,6 +168,7 @@ def cmd_ucs(args):
     p = _resolve(args)
     for option in ("out", "plot", "restart"):
         _check_out(getattr(args, option), f"--{option}")
+    series = picture_series(args, "ucs")
     if args.resume and args.specimen:
         raise InputError("--specimen", args.specimen, "give either --specimen or --resume")
     domain, rank = _world()
@@ -130,8 +191,10 @@ def cmd_ucs(args):
     else:
         specimen = make_specimen(p, say)
     seed = int(specimen.attrs.get("seed", p["specimen.seed"]))
-    result = run_ucs(specimen, p, say, domain=domain, restart=args.restart, resume=resume)
+    result = run_ucs(specimen, p, say, domain=domain, restart=args.restart, resume=resume,
+                     observer=series)
     breaks = result.model.gathered_breaks()
+    write_pictures(args, series, result.model, breaks, specimen.attrs["shape"], "ucs")
     if rank:
         return 0
     ranks = domain.size if domain else 1
@@ -226,6 +289,7 @@ def build_parser():
                    help="run file to write (.nc): curves, breaks, responses, parameters, "
                         "provenance")
     u.add_argument("--plot", metavar="FILE", help="stress-strain plot to write (.png)")
+    add_picture_options(u)
     u.add_argument("--restart", metavar="FILE",
                    help="write a restart file (.nc, atomic) every test.restart_every loading "
                         f"steps (default {DEFAULT_RESTART_EVERY} with this option)")

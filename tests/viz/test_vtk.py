@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from bpmpipe.dem.bonds import BondedPairs
+from bpmpipe.dem.checkpoint import gather_state
 from bpmpipe.dem.constants import BOND_BROKEN, BREAK_SHEAR, BREAK_TENSION
 from bpmpipe.dem.model import Laws, Model
 from bpmpipe.dem.state import Particles
@@ -45,7 +46,7 @@ def arrays(root):
 
 def test_vtu_holds_particles_and_every_bond_with_its_break_mode():
     model = chain_model()
-    root = ET.fromstring(vtu_text(model))
+    root = ET.fromstring(vtu_text(gather_state(model)))
     piece = root.find(".//Piece")
     assert root.get("type") == "UnstructuredGrid"
     assert (int(piece.get("NumberOfPoints")), int(piece.get("NumberOfCells"))) == (4, 7)
@@ -74,3 +75,13 @@ def test_series_writes_snapshots_every_n_steps_and_a_collection(tmp_path):
     assert entries[1][0] == pytest.approx(160e-7)
     for _, name in entries:
         ET.parse(tmp_path / name)
+
+
+def test_series_writes_the_first_sample_at_or_after_each_chosen_step(tmp_path):
+    model = chain_model()
+    series = VtkSeries(tmp_path, "test", at_steps=(150, 100, 155))
+    for step in (40, 80, 120, 160, 200):
+        model.step_count = step
+        series(model)
+    files = [d.get("file") for d in ET.parse(tmp_path / "test.pvd").getroot().iter("DataSet")]
+    assert files == ["test_00000040.vtu", "test_00000120.vtu", "test_00000160.vtu"]

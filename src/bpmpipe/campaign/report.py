@@ -38,6 +38,8 @@ from bpmpipe.campaign.tracking import run_table
 from bpmpipe.data.atomic import write_text_atomic
 from bpmpipe.data.runfile import read_run
 from bpmpipe.params import SPECS
+from bpmpipe.specimen.io import load_specimen
+from bpmpipe.viz.crack_png import crack_figure
 
 #: colours of the point types in the curve plot
 POINT_COLOURS = {"factorial": "tab:blue", "axial": "tab:orange", "centre": "tab:green"}
@@ -98,6 +100,7 @@ def build_report(root):
                                   sensitivity[response])
     body += _calibration_section(optimum, layout)
     body += _validation_section(validation)
+    body += _crack_section(validation, layout)
     body += _provenance_section(dataset, record)
     return ("<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
             f"<title>bpmpipe campaign {_e(name)}</title><style>{STYLE}</style></head>"
@@ -272,6 +275,34 @@ def _validation_section(validation):
                   for f in validation["failed_runs"]]
         parts += ["</ul>"]
     return parts
+
+
+def _crack_section(validation, layout):
+    """Crack patterns of the validation runs: the failure the calibrated model gives."""
+    parts = []
+    for seed in validation.get("seeds", []):
+        path = Path(layout.validation_run(seed))
+        if not path.exists():
+            continue
+        run = read_run(path)
+        if "break_mode" not in run:
+            continue
+        specimen = load_specimen(layout.specimen(seed))
+        breaks = {"position": run["break_position"].to_numpy(),
+                  "mode": run["break_mode"].to_numpy()}
+        figure = crack_figure(breaks, specimen.position, specimen.radius,
+                              specimen.attrs["shape"],
+                              f"seed {seed}: {len(breaks['mode'])} broken bonds")
+        buffer = io.BytesIO()
+        figure.savefig(buffer, format="png", dpi=80)
+        parts.append(f"<figure>{_image(buffer.getvalue(), f'crack pattern, seed {seed}')}"
+                     f"<figcaption>Validation run on seed {seed}</figcaption></figure>")
+    if not parts:
+        return []
+    return ["<h2>Crack patterns at the calibrated parameters</h2>",
+            "<p>Broken bonds of each validation run at the place and moment each broke "
+            "(red tension, blue shear), over the specimen as packed, seen from two sides; "
+            "the load is vertical.</p>", "<div class='figures'>", *parts, "</div>"]
 
 
 def _provenance_section(dataset, record):

@@ -16,7 +16,16 @@ from pathlib import Path
 import yaml
 
 from bpmpipe import params as parameters
-from bpmpipe.cli import _check_out, _parameter_help, _plain, _say, add_common_options
+from bpmpipe.cli import (
+    _check_out,
+    _parameter_help,
+    _plain,
+    _say,
+    add_common_options,
+    add_picture_options,
+    picture_series,
+    write_pictures,
+)
 from bpmpipe.errors import InputError
 
 #: result or feature name -> (label, scale, unit) for text output
@@ -52,13 +61,7 @@ def _test_outputs(p, what):
                    help="run file to write (.nc): curves, breaks, responses, parameters, "
                         "provenance")
     p.add_argument("--plot", metavar="FILE", help="curve plot to write (.png)")
-    p.add_argument("--cracks", metavar="FILE",
-                   help="crack pattern to write (.png): broken bonds coloured by mode")
-    p.add_argument("--vtk", metavar="DIR",
-                   help="write VTK snapshots (.vtu + .pvd for ParaView) into this folder")
-    p.add_argument("--vtk-every", type=int, default=0, metavar="N",
-                   help="steps between VTK snapshots (default 0: first sample and final "
-                        "state only)")
+    add_picture_options(p)
 
 
 def _params(args, shape, extra=()):
@@ -77,15 +80,11 @@ def _run_test(args, shape, runner, test, extra=()):
     from bpmpipe.data.runfile import write_run
     from bpmpipe.specimen.genesis import make_specimen
     from bpmpipe.specimen.io import load_specimen
-    from bpmpipe.viz.vtk import VtkSeries
 
     p = _params(args, shape, extra)
-    for option in ("out", "plot", "cracks"):
+    for option in ("out", "plot"):
         _check_out(getattr(args, option), f"--{option}")
-    if args.vtk_every < 0:
-        raise InputError("--vtk-every", args.vtk_every, "must be >= 0 steps")
-    if args.vtk is not None and Path(args.vtk).is_file():
-        raise InputError("--vtk", args.vtk, "is a file; give a folder")
+    series = picture_series(args, test)
     say = None if args.quiet else _say
     if args.specimen:
         specimen = load_specimen(args.specimen)
@@ -93,20 +92,12 @@ def _run_test(args, shape, runner, test, extra=()):
     else:
         specimen = make_specimen(p, say)
         seed = p["specimen.seed"]
-    series = VtkSeries(args.vtk, test, args.vtk_every) if args.vtk else None
     result = runner(specimen, p, say, observer=series)
-    if series is not None:
-        series.write(result.model)
     breaks = result.model.gathered_breaks()
+    write_pictures(args, series, result.model, breaks, specimen.attrs["shape"], test)
     if args.out:
         write_run(args.out, curves=result.curves, responses=result.responses, params=p,
                   provenance=provenance(p, seed=seed), breaks=breaks, test=test)
-    if args.cracks:
-        from bpmpipe.viz.crack_png import plot_crack_pattern
-
-        m = result.model.particles
-        plot_crack_pattern(args.cracks, breaks, m.pos, m.radius, specimen.attrs["shape"],
-                           f"{test}: {len(breaks['mode'])} broken bonds", held=m.driven > 0)
     return result
 
 

@@ -126,7 +126,8 @@ def _start_loading(model, specimen, params):
                         [], 0.0, 0)
 
 
-def run_ucs(specimen, params, progress=None, domain=None, restart=None, resume=None):
+def run_ucs(specimen, params, progress=None, domain=None, restart=None, resume=None,
+            observer=None):
     """Run a virtual UCS test.
 
     Parameters
@@ -142,6 +143,9 @@ def run_ucs(specimen, params, progress=None, domain=None, restart=None, resume=N
         Write a restart file here every ``test.restart_every`` loading steps.
     resume : tuple (model, LoadingState), optional
         Continue from a restart (see :func:`bpmpipe.lab.restart.load_restart`).
+    observer : callable, optional
+        Called as ``observer(model)`` on every rank after every sample of the loading
+        (e.g. a :class:`bpmpipe.viz.vtk.VtkSeries`).
 
     Returns
     -------
@@ -173,6 +177,8 @@ def run_ucs(specimen, params, progress=None, domain=None, restart=None, resume=N
         state.rows.append((model.step_count, model.time, strain, lateral, stress, tension,
                            shear))
         state.peak = max(state.peak, stress)
+        if observer is not None:
+            observer(model)
         if progress and report_every and state.load_steps % report_every < every:
             progress(f"ucs: step {model.step_count}  strain {strain:.3e}  stress "
                      f"{stress / 1e6:.2f} MPa  peak {state.peak / 1e6:.2f} MPa  breaks "

@@ -36,13 +36,11 @@ def _particles(ax, pos, radius, a, b, held):
                    linewidths=0, zorder=2, label="moved with a jaw")
 
 
-def plot_crack_pattern(path, breaks, pos, radius, shape, title="", held=None):
-    """Write the crack-pattern PNG of a test.
+def crack_figure(breaks, pos, radius, shape, title="", held=None):
+    """The crack-pattern figure of a test.
 
     Parameters
     ----------
-    path : str or Path
-        PNG to write (atomically).
     breaks : dict
         :meth:`bpmpipe.dem.model.BreakLog.arrays` (``position`` and ``mode`` are used).
     pos, radius : ndarray
@@ -98,5 +96,12 @@ def plot_crack_pattern(path, breaks, pos, radius, shape, title="", held=None):
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
+    return fig
+
+
+def plot_crack_pattern(path, breaks, pos, radius, shape, title="", held=None):
+    """Write the crack-pattern PNG of a test to ``path`` (atomically); the arguments
+    after ``path`` are those of :func:`crack_figure`."""
+    fig = crack_figure(breaks, pos, radius, shape, title, held)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
