@@ -61,6 +61,17 @@ def _world():
     return MpiDomain(comm), comm.Get_rank()
 
 
+def one_rank_only(command):
+    """Refuse to run ``command`` on more than one rank: only ``ucs`` is domain-decomposed,
+    and N ranks each running the whole test would only repeat it N times."""
+    from mpi4py import MPI
+
+    size = MPI.COMM_WORLD.Get_size()
+    if size > 1:
+        raise InputError("mpiexec -n", size, f"`bpmpipe {command}` runs on 1 rank (only "
+                         "`bpmpipe ucs` is domain-decomposed)")
+
+
 def _dims(text):
     try:
         dims = tuple(int(v) for v in text.lower().split("x"))

@@ -1,5 +1,7 @@
 """End to end: the CI profile runs the whole DAG; an interrupted campaign resumes.
 
+Part of ``make test`` (about 8 minutes together on 2 cores): the issue asks for both.
+
 The reference campaign runs uninterrupted in one copy of the workflow.  A second copy is
 interrupted twice with the same command each time, as a terminal's Ctrl-C does (SIGINT to
 the process group) and as a crash does (SIGKILL to the process group), then run to the
@@ -35,8 +37,6 @@ SETTLED = 3.0
 #: compared between the reference and the resumed campaign
 RESULT_VARIABLES = ("ucs_pa", "young_pa", "poisson", "steps", "curve_axial_stress",
                     "curve_lateral_strain", "status")
-
-pytestmark = pytest.mark.slow
 
 
 def start(root, log):
@@ -105,6 +105,7 @@ def test_ci_profile_runs_the_whole_dag(reference):
     assert status["runs"]["validation"]["total"] == 3
     page = Path(layout.report).read_text()
     assert "Validation" in page and "data:image/png;base64," in page
+    assert page.count("<img alt='crack pattern, seed") == 3
     again = subprocess.run(COMMAND + ["-n"], cwd=root, capture_output=True, text=True,
                            timeout=300)
     assert "Nothing to be done" in again.stdout + again.stderr

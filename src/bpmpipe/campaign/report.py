@@ -287,6 +287,10 @@ def _crack_section(validation, layout):
         run = read_run(path)
         if "break_mode" not in run:
             continue
+        if not Path(layout.specimen(seed)).exists():
+            parts.append(f"<p>Seed {seed}: no crack pattern, its specimen file "
+                         f"{_e(layout.specimen(seed))} is gone.</p>")
+            continue
         specimen = load_specimen(layout.specimen(seed))
         breaks = {"position": run["break_position"].to_numpy(),
                   "mode": run["break_mode"].to_numpy()}

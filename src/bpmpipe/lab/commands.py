@@ -23,6 +23,7 @@ from bpmpipe.cli import (
     _say,
     add_common_options,
     add_picture_options,
+    one_rank_only,
     picture_series,
     write_pictures,
 )
@@ -81,6 +82,7 @@ def _run_test(args, shape, runner, test, extra=()):
     from bpmpipe.specimen.genesis import make_specimen
     from bpmpipe.specimen.io import load_specimen
 
+    one_rank_only(test)
     p = _params(args, shape, extra)
     for option in ("out", "plot"):
         _check_out(getattr(args, option), f"--{option}")
@@ -147,6 +149,7 @@ def cmd_envelope(args):
     from bpmpipe.specimen.genesis import make_specimen
     from bpmpipe.specimen.io import load_specimen
 
+    one_rank_only("envelope")
     levels = [parameters.coerce("test.confining_stress", v) for v in args.confining]
     for value in levels:
         parameters.check("test.confining_stress", value)

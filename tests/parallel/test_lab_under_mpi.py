@@ -1,5 +1,6 @@
-"""Pictures of failure from ``bpmpipe ucs``: VTK snapshots at chosen steps and the crack
-PNG, the same from 2 ranks as from one (the snapshot is gathered by global id)."""
+"""The virtual lab under MPI: pictures of failure from ``bpmpipe ucs`` (VTK snapshots at
+chosen steps and the crack PNG) are the same from 2 ranks as from one (the snapshot is
+gathered by global id); the tests that are not domain-decomposed refuse 2 ranks."""
 
 import subprocess
 import sys
@@ -49,3 +50,14 @@ def test_two_ranks_write_the_same_snapshots_as_one(serial, specimen_file, tmp_pa
     assert ucs_with_pictures(specimen_file, tmp_path, ranks=2) == files
     for name in files:
         assert (tmp_path / "vtk" / name).read_text() == (folder / "vtk" / name).read_text(), name
+
+
+@pytest.mark.parametrize("command", [["bts", "--out", "run.nc"],
+                                     ["triaxial", "--out", "run.nc"],
+                                     ["envelope", "--confining", "1e6", "5e6"]])
+def test_tests_that_are_not_decomposed_refuse_more_than_one_rank(tmp_path, command):
+    done = subprocess.run([str(MPIEXEC), "-n", "2", str(BPMPIPE), *command, "--quiet"],
+                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert done.returncode == 2
+    assert "mpiexec -n" in done.stderr and "runs on 1 rank" in done.stderr
+    assert list(tmp_path.iterdir()) == []
