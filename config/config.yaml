@@ -126,7 +126,12 @@ optimize:
 # Validation: fresh UCS tests at the calibrated parameters, on new packing seeds.
 # -------------------------------------------------------------------------------------
 validation:
-  replicates: 3        # number of fresh seeds
+  # Number of fresh seeds.  A fresh packing scatters: at resolution 13.5 the centre
+  # runs' UCS has an sd of ~4 % (pure error), so the mean of 3 seeds is only known to
+  # about +/-6 % at 95 %.  validation.json says how many seeds a tolerance needs
+  # (`replicates_for_tolerance`; 5 for UCS within 5 % here) and whether the seeds can
+  # tell the model's mean from the target at all (`target_inside_observed_ci`).
+  replicates: 3
   first_seed: null     # null = one above the largest design seed
   # Acceptance: |mean of the replicates / target - 1| below this, per response.
   tolerance: {ucs: 0.05, young: 0.03, poisson: 0.15}

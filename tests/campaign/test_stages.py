@@ -1,6 +1,7 @@
 """The stages after simulate, on a synthetic campaign, through the command line."""
 
 import json
+import math
 import shutil
 from pathlib import Path
 
@@ -8,9 +9,11 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from scipy import stats
 from synthetic import campaign_config, write_synthetic_campaign, write_synthetic_run
 
 from bpmpipe.campaign.__main__ import main
+from bpmpipe.campaign.collect import read_dataset
 from bpmpipe.campaign.layout import (
     FIT_FIGURES,
     FIT_TABLES,
@@ -114,6 +117,32 @@ def test_validation_compares_fresh_runs_with_the_prediction(reached):
     assert ucs["relative_error"] == pytest.approx(ucs["mean"] / ucs["target"] - 1.0)
     assert ucs["within_tolerance"] is True
     assert validation["responses"]["poisson"]["target"] is None
+
+
+def test_validation_weighs_the_mean_against_the_packing_scatter(reached):
+    """The interval of a mean of n fresh seeds and the seeds a tolerance needs come from
+    the centre runs' pure error, recomputed here from the dataset by hand."""
+    campaign, layout = reached
+    validation = json.loads(Path(layout.validation).read_text())
+    ucs = validation["responses"]["ucs"]
+    statistics = json.loads(Path(layout.model("ucs")).read_text())["statistics"]
+    dataset = read_dataset(layout.dataset)
+    centre = dataset["ucs_pa"].to_numpy()[dataset["point_type"].to_numpy() == "centre"]
+    centre = centre[np.isfinite(centre)]
+    assert statistics["pure_error_sd"] == pytest.approx(np.std(centre, ddof=1), rel=1e-9)
+    t = stats.t.ppf(0.975, len(centre) - 1)
+    needed = math.ceil((t * statistics["pure_error_sd"] / (0.05 * ucs["target"])) ** 2)
+    assert ucs["replicates_for_tolerance"] == max(1, needed)
+    low, high = ucs["mean_interval"]
+    n = len(ucs["observed"])
+    # at least the packing scatter of a mean of n, centred on the prediction
+    assert (high - low) / 2 >= t * statistics["pure_error_sd"] / math.sqrt(n) * (1 - 1e-12)
+    assert (low + high) / 2 == pytest.approx(ucs["predicted"], rel=1e-9)
+    values = np.array(list(ucs["observed"].values()))
+    half = stats.t.ppf(0.975, n - 1) * values.std(ddof=1) / math.sqrt(n)
+    np.testing.assert_allclose(ucs["observed_mean_ci"], [values.mean() - half,
+                                                         values.mean() + half], rtol=1e-12)
+    assert ucs["target_inside_observed_ci"] == bool(abs(values.mean() - ucs["target"]) <= half)
 
 
 def test_report_is_self_contained_and_names_the_failed_run(reached):

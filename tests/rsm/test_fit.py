@@ -233,8 +233,12 @@ def test_diagnostics_columns_and_statistics_keys(quadratic_data):
     assert set(fit.statistics) == {
         "n_runs", "n_terms", "residual_df", "residual_sd", "r_squared", "adj_r_squared",
         "press", "pred_r_squared", "lack_of_fit_f", "lack_of_fit_p", "lack_of_fit_df",
-        "pure_error_df", "normality_p", "max_abs_studentized_residual", "max_cooks_distance",
+        "pure_error_df", "pure_error_sd", "normality_p", "max_abs_studentized_residual",
+        "max_cooks_distance",
     }
+    centre = (coded.to_numpy() == 0.0).all(axis=1)
+    assert fit.statistics["pure_error_sd"] == pytest.approx(np.std(y[centre], ddof=1),
+                                                            rel=1e-12)
 
 
 def test_no_replicates_means_no_lack_of_fit_test():
@@ -245,6 +249,7 @@ def test_no_replicates_means_no_lack_of_fit_test():
     fit = fit_response_surface(coded, y)
     assert np.isnan(fit.statistics["lack_of_fit_p"])
     assert fit.statistics["pure_error_df"] == 0
+    assert np.isnan(fit.statistics["pure_error_sd"])
     assert fit.model.to_dict()["statistics"]["lack_of_fit_p"] is None
 
 

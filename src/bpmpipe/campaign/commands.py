@@ -278,10 +278,12 @@ def cmd_optimize(args):
 def cmd_validate(args):
     """Write ``validation.json``."""
     from bpmpipe.campaign.validate import validation_summary
+    from bpmpipe.rsm import read_model
 
     layout = CampaignLayout(args.campaign_dir)
     runs = {seed: layout.validation_run(seed) for seed in args.seed}
-    summary = validation_summary(layout.optimum, runs, dict(args.tolerance))
+    models = {response: read_model(layout.model(response)) for response in RESPONSES}
+    summary = validation_summary(layout.optimum, runs, dict(args.tolerance), models)
     write_text_atomic(layout.validation, json.dumps(summary, indent=2) + "\n")
     if not summary["validated"]:
         print(f"validate: not validated: {summary['reason']}", file=sys.stderr)

@@ -265,10 +265,25 @@ def _validation_section(validation):
         row |= {"mean": _fmt_response(response, entry["mean"]),
                 "error to target": _pct(entry["relative_error"]),
                 "error to prediction": _pct(entry["relative_error_to_predicted"]),
-                "mean in interval": _yes_no(entry["mean_inside_interval"]),
                 "within tolerance": _yes_no(entry["within_tolerance"])}
+        if entry.get("mean_interval"):
+            row["interval of a mean of fresh seeds"] = " .. ".join(
+                _fmt_response(response, v) for v in entry["mean_interval"])
+            row["mean in it"] = _yes_no(entry["mean_inside_mean_interval"])
+        if entry.get("target_inside_observed_ci") is not None:
+            row["target in the seeds' CI"] = _yes_no(entry["target_inside_observed_ci"])
+        if entry.get("replicates_for_tolerance"):
+            row["seeds the tolerance needs"] = entry["replicates_for_tolerance"]
         rows.append(row)
     parts.append(_table(pd.DataFrame(rows)))
+    parts.append("<p>The prediction interval is for one fresh seed from the surface's "
+                 "residuals; the interval of a mean of fresh seeds uses the scatter of the "
+                 "centre runs (each on its own packing), since the factorial and axial runs "
+                 "share one packing. <i>Seeds the tolerance needs</i>: how many fresh seeds "
+                 "make that scatter's share of the mean's 95 % interval fit within the "
+                 "tolerance; with fewer, a miss of the tolerance can be packing noise, and "
+                 "<i>target in the seeds' CI</i> says whether these seeds can tell the "
+                 "model's mean from the target at all.</p>")
     if validation["failed_runs"]:
         parts += ["<p class='bad'>Failed validation runs:</p><ul>"]
         parts += [f"<li>seed {f['seed']} (exit {f['exit_code']}): {_e(f['reason'])}</li>"

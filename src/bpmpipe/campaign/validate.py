@@ -17,6 +17,24 @@
     ``mean_inside_interval`` the same for the mean.
 ``tolerance``, ``within_tolerance``
     The acceptance bound on |relative_error| from the config, and whether it holds.
+``mean_interval``, ``mean_inside_mean_interval``
+    The prediction interval for the mean of as many fresh seeds as were observed, and
+    whether the observed mean lies in it: the fair check of the mean against the
+    surface.  The factorial and axial runs share one packing (common random numbers),
+    so the surface's residual variance holds little packing scatter; a fresh seed's
+    scatter is the pure error of the centre runs, each on its own seed (s_pe with
+    df_pe degrees of freedom):  y0 +/- t(df_pe) sqrt(s_pe^2 / n + x0' C x0), C the
+    coefficient covariance (Montgomery, Peck & Vining 2012, section 3.5, with the new
+    error's variance s_pe^2 / n).  None with a transformed surface or no replicates.
+``observed_sd``, ``observed_mean_ci``, ``target_inside_observed_ci``
+    Sample standard deviation of the seeds, the t confidence interval of their mean
+    (coverage ``level``, n - 1 degrees of freedom; needs two seeds), and whether the
+    target lies in it: if it does, these seeds cannot tell the model's mean from the
+    target, whatever ``within_tolerance`` says.
+``replicates_for_tolerance``
+    Fresh seeds a validation needs for t(df_pe) s_pe / sqrt(n) to be at most
+    ``tolerance`` x target, i.e. for the packing scatter of the mean alone to fit in
+    the tolerance at coverage ``level``: ceil((t s_pe / (tolerance target))^2).
 
 Failed validation runs are listed under ``failed_runs`` with the reason.  When the
 targets were not reachable there are no validation runs; ``validated`` is false and
@@ -26,18 +44,20 @@ targets were not reachable there are no validation runs; ``validated`` is false 
 import math
 
 import numpy as np
+from scipy import stats
 
 from bpmpipe.campaign.collect import STATUS_DONE
 from bpmpipe.campaign.layout import RESPONSES
 from bpmpipe.campaign.optimize import read_optimum
 from bpmpipe.data.runfile import read_run, run_parameters
 from bpmpipe.errors import InputError
+from bpmpipe.rsm.terms import model_matrix
 
 #: relative tolerance of the check that a validation run was made at the pick
 PARAMETER_RTOL = 1e-9
 
 
-def validation_summary(optimum_path, runs, tolerances):
+def validation_summary(optimum_path, runs, tolerances, models=None):
     """Compare the validation runs with the prediction at the optimum.
 
     Parameters
@@ -48,6 +68,8 @@ def validation_summary(optimum_path, runs, tolerances):
         Validation seed -> run file.
     tolerances : Mapping[str, float]
         Response name -> acceptance bound on |mean / target - 1|.
+    models : Mapping[str, ResponseSurface], optional
+        The fitted surfaces, for the interval of the mean and the replicates needed.
 
     Returns
     -------
@@ -93,6 +115,8 @@ def validation_summary(optimum_path, runs, tolerances):
         tolerance = tolerances.get(response)
         relative_error = None if mean is None or target is None else mean / target - 1.0
         responses[response] = {
+            **_scatter_checks(models.get(response) if models else None, optimum, values,
+                              target, tolerance),
             "target": target,
             "predicted": prediction["mean"],
             "interval": [low, high],
@@ -111,3 +135,40 @@ def validation_summary(optimum_path, runs, tolerances):
         }
     return {"validated": True, "pick": optimum["pick"], "seeds": sorted(int(s) for s in runs),
             "failed_runs": failed, "responses": responses}
+
+
+def _scatter_checks(surface, optimum, values, target, tolerance):
+    """The checks that account for packing scatter (see the module docstring)."""
+    level = optimum["level"]
+    quantile = 0.5 + 0.5 * level
+    observed = np.array(list(values.values()), dtype=float)
+    n = len(observed)
+    out = {"mean_interval": None, "mean_inside_mean_interval": None, "observed_sd": None,
+           "observed_mean_ci": None, "target_inside_observed_ci": None,
+           "replicates_for_tolerance": None}
+    if n >= 2:
+        sd = float(observed.std(ddof=1))
+        half = float(stats.t.ppf(quantile, n - 1)) * sd / math.sqrt(n)
+        mean = float(observed.mean())
+        out |= {"observed_sd": sd, "observed_mean_ci": [mean - half, mean + half]}
+        if target is not None:
+            out["target_inside_observed_ci"] = bool(mean - half <= target <= mean + half)
+    if surface is None or surface.transform.name != "none":
+        return out
+    scatter = surface.statistics.get("pure_error_sd")
+    df = surface.statistics.get("pure_error_df", 0)
+    if scatter is None or not math.isfinite(scatter) or df < 1:
+        return out
+    t = float(stats.t.ppf(quantile, df))
+    coded = np.array([[optimum["pick"]["coded"][name] for name in surface.factors]])
+    rows = model_matrix(coded, surface.terms)
+    centre = float(rows[0] @ surface.coefficients)
+    fit_variance = float(rows[0] @ surface.covariance @ rows[0])
+    if n >= 1:
+        half = t * math.sqrt(scatter**2 / n + fit_variance)
+        out["mean_interval"] = [centre - half, centre + half]
+        out["mean_inside_mean_interval"] = bool(abs(observed.mean() - centre) <= half)
+    if target is not None and tolerance:
+        out["replicates_for_tolerance"] = max(
+            1, math.ceil((t * scatter / (tolerance * target)) ** 2))
+    return out

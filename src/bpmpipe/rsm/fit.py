@@ -58,7 +58,8 @@ class SurfaceFit:
     statistics : dict[str, float]
         ``n_runs``, ``n_terms``, ``residual_df``, ``residual_sd``, ``r_squared``,
         ``adj_r_squared``, ``press``, ``pred_r_squared``, ``lack_of_fit_f``,
-        ``lack_of_fit_p``, ``lack_of_fit_df``, ``pure_error_df``, ``normality_p``,
+        ``lack_of_fit_p``, ``lack_of_fit_df``, ``pure_error_df``, ``pure_error_sd``,
+        ``normality_p``,
         ``max_abs_studentized_residual``, ``max_cooks_distance``.
     diagnostics : pandas.DataFrame
         One row per run: ``observed`` (natural scale), ``fitted`` (natural scale),
@@ -230,6 +231,10 @@ def _statistics(result, influence, z, lof):
         "lack_of_fit_p": float(lof["p"]),
         "lack_of_fit_df": int(lof["df_lof"]),
         "pure_error_df": int(lof["df_pe"]),
+        # sd of replicates about their own means (NaN without replicates): in a
+        # campaign, the packing-to-packing scatter of the centre runs
+        "pure_error_sd": (float(np.sqrt(lof["ss_pe"] / lof["df_pe"])) if lof["df_pe"] > 0
+                          else np.nan),
         "normality_p": normality_p,
         "max_abs_studentized_residual": float(np.max(np.abs(studentized))),
         "max_cooks_distance": float(np.max(influence.cooks_distance[0])),
