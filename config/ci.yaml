@@ -15,10 +15,11 @@ test:
 design:
   center_points: 3
 
-# At resolution 7 and this loading rate UCS ~ 0.51 sigma_c and E ~ 0.42 E_bar (measured
-# on the CI design), so the ranges that put the Lac du Bonnet targets near the centre
-# differ from the default campaign's.
+# At resolution 7, this loading rate and the default campaign's installation gap, UCS ~
+# 0.86 sigma_c and E ~ 0.62 E_bar (measured: sigma_c = c = 400 MPa, E_bar = 160 GPa
+# give 345 MPa and 99 GPa on seeds 1-2), so the ranges that put the Lac du Bonnet
+# targets near the centre differ from the default campaign's.
 factors:
-  bond.tensile_strength: {low: 2.0e+8, high: 6.0e+8}
-  bond.cohesion: {low: 2.0e+8, high: 6.0e+8}
-  bond.effective_modulus: {low: 1.0e+11, high: 2.2e+11}
+  bond.tensile_strength: {low: 1.2e+8, high: 3.5e+8}
+  bond.cohesion: {low: 1.2e+8, high: 3.5e+8}
+  bond.effective_modulus: {low: 7.0e+10, high: 1.5e+11}

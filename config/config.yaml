@@ -60,14 +60,15 @@ weights: {}
 #
 # The optimiser searches the factorial cube (coded -1..+1, `optimize.search`), so the
 # targets should lie well inside the ranges.  Measured with this DEM at resolution 13.5
-# (seed 1): sigma_c = c = 175 MPa, E_bar = 62 GPa give UCS 134 MPa, E 36 GPa;
-# sigma_c = c = 400 MPa, E_bar = 140 GPa give UCS 307 MPa, E 81 GPa.  So UCS ~ 0.77
-# sigma_c and E ~ 0.58 E_bar, and the Lac du Bonnet targets sit near the centre of:
+# and the installation gap below (seed 1): sigma_c = c = 175 MPa, E_bar = 90 GPa give
+# UCS 208 MPa, E 68.7 GPa; sigma_c = c = 275 MPa, E_bar = 120 GPa give UCS 321 +/- 10
+# MPa, E 91 GPa (8 seeds).  So UCS ~ 1.17 sigma_c and E ~ 0.76 E_bar, and the Lac du
+# Bonnet targets sit near the centre of:
 # -------------------------------------------------------------------------------------
 factors:
-  bond.tensile_strength: {low: 1.5e+8, high: 4.0e+8}     # Pa, sigma_c
-  bond.cohesion: {low: 1.5e+8, high: 4.0e+8}             # Pa, c
-  bond.effective_modulus: {low: 8.0e+10, high: 1.6e+11}  # Pa, E_bar
+  bond.tensile_strength: {low: 1.0e+8, high: 2.5e+8}     # Pa, sigma_c
+  bond.cohesion: {low: 1.0e+8, high: 2.5e+8}             # Pa, c
+  bond.effective_modulus: {low: 6.0e+10, high: 1.2e+11}  # Pa, E_bar
   bond.friction_angle: {low: 0.0, high: 60.0}            # deg, phi_bar
   bond.stiffness_ratio: {low: 1.5, high: 3.5}            # 1, kappa_bar
 
@@ -126,11 +127,11 @@ optimize:
 # Validation: fresh UCS tests at the calibrated parameters, on new packing seeds.
 # -------------------------------------------------------------------------------------
 validation:
-  # Number of fresh seeds.  A fresh packing scatters: at resolution 13.5 the centre
-  # runs' UCS has an sd of ~4 % (pure error), so the mean of 3 seeds is only known to
-  # about +/-6 % at 95 %.  validation.json says how many seeds a tolerance needs
-  # (`replicates_for_tolerance`; 5 for UCS within 5 % here) and whether the seeds can
-  # tell the model's mean from the target at all (`target_inside_observed_ci`).
+  # Number of fresh seeds.  A fresh packing scatters (UCS sd ~3 % at resolution 13.5,
+  # the pure error of the centre runs), so the mean of 3 seeds is known to about
+  # +/-4 % at 95 %.  validation.json says how many seeds a tolerance needs
+  # (`replicates_for_tolerance`) and whether the seeds can tell the model's mean from
+  # the target at all (`target_inside_observed_ci`).
   replicates: 3
   first_seed: null     # null = one above the largest design seed
   # Acceptance: |mean of the replicates / target - 1| below this, per response.
@@ -168,7 +169,13 @@ specimen:                      # genesis: one packing per seed, shared by all de
   resolution: 13.5             # particles across the diameter (cost grows as its cube)
   radius_ratio: 1.66           # R_max / R_min
   locked_in_stress: 1.0e+6     # Pa
-  install_gap_ratio: 0.0       # bonds where gap <= ratio * mean radius
+  # Bonds where gap <= ratio * mean radius.  bpmpipe's default, 0, bonds touching balls
+  # only: then ~8 % of the balls (the rattlers of the frictionless packing) get no bond
+  # and are dropped, a seed-dependent density of holes that made the centre runs'
+  # UCS scatter by 4-6 % (sd) and one fresh seed 13 % weak.  0.05 bonds the rattlers to
+  # their near neighbours (< 0.3 % dropped, coordination 6.0 instead of 4.7, as PFC
+  # models of granite have) and the UCS scatter falls to 3 %.
+  install_gap_ratio: 0.05
 
 test:                          # the virtual UCS test
   strain_per_step: 1.0e-7      # axial strain per time step: quasi-static loading rate
