@@ -1,6 +1,7 @@
 """End to end: the CI profile runs the whole DAG; an interrupted campaign resumes.
 
-Part of ``make test`` (about 8 minutes together on 2 cores): the issue asks for both.
+Part of ``make test`` (a few minutes together on 2 cores): the campaign issue asks for
+both.
 
 The reference campaign runs uninterrupted in one copy of the workflow.  A second copy is
 interrupted twice with the same command each time, as a terminal's Ctrl-C does (SIGINT to
