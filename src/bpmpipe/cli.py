@@ -62,14 +62,14 @@ def _world():
 
 
 def one_rank_only(command):
-    """Refuse to run ``command`` on more than one rank: only ``ucs`` is domain-decomposed,
-    and N ranks each running the whole test would only repeat it N times."""
+    """Refuse to run ``command`` on more than one rank: only ``ucs`` and ``bts`` are
+    domain-decomposed, and N ranks each running the whole test would repeat it N times."""
     from mpi4py import MPI
 
     size = MPI.COMM_WORLD.Get_size()
     if size > 1:
         raise InputError("mpiexec -n", size, f"`bpmpipe {command}` runs on 1 rank (only "
-                         "`bpmpipe ucs` is domain-decomposed)")
+                         "`bpmpipe ucs` and `bpmpipe bts` are domain-decomposed)")
 
 
 def _dims(text):

@@ -1,13 +1,17 @@
 """The virtual lab under MPI: pictures of failure from ``bpmpipe ucs`` (VTK snapshots at
 chosen steps and the crack PNG) are the same from 2 ranks as from one (the snapshot is
-gathered by global id); the tests that are not domain-decomposed refuse 2 ranks."""
+gathered by global id); a Brazilian test on 2 ranks equals the serial one bit for bit;
+the tests that are not domain-decomposed refuse 2 ranks."""
 
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import numpy as np
 import pytest
+
+from bpmpipe.data.runfile import read_run
 
 pytestmark = pytest.mark.mpi
 
@@ -52,8 +56,7 @@ def test_two_ranks_write_the_same_snapshots_as_one(serial, specimen_file, tmp_pa
         assert (tmp_path / "vtk" / name).read_text() == (folder / "vtk" / name).read_text(), name
 
 
-@pytest.mark.parametrize("command", [["bts", "--out", "run.nc"],
-                                     ["triaxial", "--out", "run.nc"],
+@pytest.mark.parametrize("command", [["triaxial", "--out", "run.nc"],
                                      ["envelope", "--confining", "1e6", "5e6"]])
 def test_tests_that_are_not_decomposed_refuse_more_than_one_rank(tmp_path, command):
     done = subprocess.run([str(MPIEXEC), "-n", "2", str(BPMPIPE), *command, "--quiet"],
@@ -61,3 +64,35 @@ def test_tests_that_are_not_decomposed_refuse_more_than_one_rank(tmp_path, comma
     assert done.returncode == 2
     assert "mpiexec -n" in done.stderr and "runs on 1 rank" in done.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.fixture(scope="module")
+def disc_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("disc") / "disc.nc"
+    done = subprocess.run([str(BPMPIPE), "genesis", "--set", "specimen.shape=disc",
+                           "--set", "specimen.resolution=10", "--seed", "3", "--quiet",
+                           "--out", str(path)], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    return path
+
+
+def bts(disc_file, out, ranks=None):
+    cmd = [str(BPMPIPE), "bts", "--specimen", str(disc_file), "--out", str(out), *FAST]
+    if ranks:
+        cmd = [str(MPIEXEC), "-n", str(ranks), *cmd]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr
+    return read_run(out)
+
+
+@pytest.mark.parametrize("ranks", [2, 3])
+def test_brazilian_test_on_n_ranks_equals_serial(disc_file, tmp_path, ranks):
+    serial = bts(disc_file, tmp_path / "serial.nc")
+    parallel = bts(disc_file, tmp_path / "parallel.nc", ranks)
+    names = [v for v in serial.data_vars if v.startswith(("curve_", "break_"))]
+    assert "curve_load" in names and "break_gid_a" in names
+    assert len(serial["break_step"]) > 10, "the disc broke"
+    for name in names:
+        np.testing.assert_array_equal(parallel[name].values, serial[name].values,
+                                      err_msg=name)
+    assert parallel.attrs["ranks"] == ranks and serial.attrs["ranks"] == 1

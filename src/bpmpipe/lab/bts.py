@@ -106,7 +106,26 @@ def jaw_arcs(pos, radius, centre, arc_deg):
     return rim & (np.pi - np.abs(angle) < half), rim & (np.abs(angle) < half)
 
 
-def run_bts(specimen, params, progress=None, observer=None):
+def _jaw_gids(model, arc_deg):
+    """Global ids of the balls each jaw holds and the disc centre (x, y), from every
+    rank's owned balls in global-id order (the same on any number of ranks)."""
+    p, k = model.particles, model.n_owned
+    gid = model.domain.gather(p.gid[:k])
+    order = np.argsort(gid, kind="stable")
+    pos = np.stack([model.domain.gather(p.pos[:k, c]) for c in range(3)], axis=1)[order]
+    radius = model.domain.gather(p.radius[:k])[order]
+    gid = gid[order]
+    centre = np.array([math.fsum(pos[:, 0]) / len(gid), math.fsum(pos[:, 1]) / len(gid)])
+    left, right = jaw_arcs(pos, radius, centre, arc_deg)
+    return gid[left], gid[right], centre
+
+
+def _jaw_force(model, gids):
+    """x-force of the rest of the disc on a jaw's balls (N), exactly rounded."""
+    return math.fsum(model.owned_values(gids, model.particles.force[:, 0])[1])
+
+
+def run_bts(specimen, params, progress=None, observer=None, domain=None):
     """Run a virtual Brazilian test.
 
     Parameters
@@ -120,7 +139,11 @@ def run_bts(specimen, params, progress=None, observer=None):
     progress : callable, optional
         Receives a status line every ``test.progress_every`` steps.
     observer : callable, optional
-        Called as ``observer(model)`` after every sample (e.g. a VTK writer).
+        Called as ``observer(model)`` on every rank after every sample (e.g. a VTK
+        writer).
+    domain : bpmpipe.parallel.domain.MpiDomain, optional
+        Run domain-decomposed; every rank returns the same curves and responses, equal
+        to the serial run's.
 
     Returns
     -------
@@ -138,22 +161,22 @@ def run_bts(specimen, params, progress=None, observer=None):
     if shape != "disc":
         raise InputError("specimen.shape", shape, "the Brazilian test needs a disc (disc)")
     start = time.perf_counter()
-    model = build_model(specimen, params)
-    p = model.particles
+    model = build_model(specimen, params, domain=domain)
     model.step(params["test.relax_steps"])
 
     diameter = float(specimen.attrs["diameter"])
     thickness = float(specimen.attrs["height"])
-    centre = p.pos[:, :2].mean(axis=0)
-    left, right = jaw_arcs(p.pos, p.radius, centre, params["test.bts_contact_arc"])
-    if not (left.any() and right.any()):
+    left, right, centre = _jaw_gids(model, params["test.bts_contact_arc"])
+    if not (len(left) and len(right)):
         raise InputError("test.bts_contact_arc", params["test.bts_contact_arc"],
                          "holds no rim ball of this disc; widen the arc or refine the disc")
     speed = 0.5 * params["test.strain_per_step"] * diameter / model.dt
+    p = model.particles
     for jaw, sign in ((left, 1.0), (right, -1.0)):
-        p.driven[jaw] = 1
-        p.vel[jaw] = [sign * speed, 0.0, 0.0]
-        p.angvel[jaw] = 0.0
+        held = np.isin(p.gid, jaw)  # owned balls and ghosts alike
+        p.driven[held] = 1
+        p.vel[held] = [sign * speed, 0.0, 0.0]
+        p.angvel[held] = 0.0
     loading_start = model.time
 
     every = params["test.sample_every"]
@@ -167,7 +190,7 @@ def run_bts(specimen, params, progress=None, observer=None):
         displacement = 2.0 * speed * (model.time - loading_start)
         strain = displacement / diameter
         # the force of the disc on each jaw's balls, pushing the jaws apart
-        load = 0.5 * float(p.force[right, 0].sum() - p.force[left, 0].sum())
+        load = 0.5 * (_jaw_force(model, right) - _jaw_force(model, left))
         tension, shear = model.break_counts()
         rows.append((model.step_count, model.time, displacement, strain, load,
                      brazilian_strength(load, diameter, thickness), tension, shear))
@@ -194,7 +217,7 @@ def run_bts(specimen, params, progress=None, observer=None):
         "diametral_strain_at_peak": float(curves["diametral_strain"][peak]),
         "tension_near_diameter": near,
         "split_coverage": coverage,
-        "jaw_balls": int(left.sum() + right.sum()),
+        "jaw_balls": int(len(left) + len(right)),
         "breaks_tension": int(curves["breaks_tension"][-1]),
         "breaks_shear": int(curves["breaks_shear"][-1]),
         "particles": int(specimen.count),

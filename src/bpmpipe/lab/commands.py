@@ -21,6 +21,7 @@ from bpmpipe.cli import (
     _parameter_help,
     _plain,
     _say,
+    _world,
     add_common_options,
     add_picture_options,
     one_rank_only,
@@ -75,38 +76,52 @@ def _params(args, shape, extra=()):
     return parameters.resolve(overrides, base=base)
 
 
-def _run_test(args, shape, runner, test, extra=()):
-    """Shared body of ``bts`` and ``triaxial``: specimen, run, outputs."""
+def _run_test(args, shape, runner, test, extra=(), decomposed=False):
+    """Shared body of ``bts`` and ``triaxial``: specimen, run, outputs.
+
+    With ``decomposed`` the runner takes an MPI ``domain`` and the test runs on however
+    many ranks it was started with (rank 0 writes and prints; the others return None);
+    otherwise more than one rank is refused.
+    """
     from bpmpipe.data.provenance import provenance
     from bpmpipe.data.runfile import write_run
     from bpmpipe.specimen.genesis import make_specimen
     from bpmpipe.specimen.io import load_specimen
 
-    one_rank_only(test)
+    if not decomposed:
+        one_rank_only(test)
     p = _params(args, shape, extra)
     for option in ("out", "plot"):
         _check_out(getattr(args, option), f"--{option}")
     series = picture_series(args, test)
-    say = None if args.quiet else _say
+    domain, rank = _world() if decomposed else (None, 0)
+    say = None if args.quiet or rank else _say
     if args.specimen:
         specimen = load_specimen(args.specimen)
         seed = int(specimen.attrs.get("seed", p["specimen.seed"]))
     else:
         specimen = make_specimen(p, say)
         seed = p["specimen.seed"]
-    result = runner(specimen, p, say, observer=series)
+    extra_args = {"domain": domain} if decomposed else {}
+    result = runner(specimen, p, say, observer=series, **extra_args)
     breaks = result.model.gathered_breaks()
     write_pictures(args, series, result.model, breaks, specimen.attrs["shape"], test)
+    if rank:
+        return None
+    ranks = domain.size if domain else 1
+    result.responses["ranks"] = ranks
     if args.out:
         write_run(args.out, curves=result.curves, responses=result.responses, params=p,
-                  provenance=provenance(p, seed=seed), breaks=breaks, test=test)
+                  provenance=provenance(p, seed=seed, ranks=ranks), breaks=breaks, test=test)
     return result
 
 
 def cmd_bts(args):
     from bpmpipe.lab.bts import run_bts
 
-    result = _run_test(args, "disc", run_bts, "bts")
+    result = _run_test(args, "disc", run_bts, "bts", decomposed=True)
+    if result is None:
+        return 0
     r = result.responses
     if args.plot:
         from bpmpipe.viz.curve_plots import plot_bts_curve
