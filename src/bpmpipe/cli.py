@@ -98,6 +98,19 @@ def _step_list(text):
     return steps
 
 
+def add_test_outputs(p, what):
+    """``--specimen``, ``--out``, ``--plot`` and the picture options of a virtual test on
+    a specimen of shape ``what``."""
+    p.add_argument("--specimen", metavar="FILE",
+                   help=f"specimen file from `bpmpipe genesis` (a {what}; default: make one "
+                        "from the specimen.* parameters)")
+    p.add_argument("--out", metavar="FILE",
+                   help="run file to write (.nc): curves, breaks, responses, parameters, "
+                        "provenance")
+    p.add_argument("--plot", metavar="FILE", help="curve plot to write (.png)")
+    add_picture_options(p)
+
+
 def add_picture_options(p):
     """``--cracks``, ``--vtk``, ``--vtk-every`` and ``--vtk-steps`` of the virtual tests."""
     p.add_argument("--cracks", metavar="FILE",
@@ -293,14 +306,7 @@ def build_parser():
                        epilog=_parameter_help(),
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     add_common_options(u)
-    u.add_argument("--specimen", metavar="FILE",
-                   help="specimen file from `bpmpipe genesis` (default: make one from the "
-                        "specimen.* parameters)")
-    u.add_argument("--out", metavar="FILE",
-                   help="run file to write (.nc): curves, breaks, responses, parameters, "
-                        "provenance")
-    u.add_argument("--plot", metavar="FILE", help="stress-strain plot to write (.png)")
-    add_picture_options(u)
+    add_test_outputs(u, "cylinder")
     u.add_argument("--restart", metavar="FILE",
                    help="write a restart file (.nc, atomic) every test.restart_every loading "
                         f"steps (default {DEFAULT_RESTART_EVERY} with this option)")

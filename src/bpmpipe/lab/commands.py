@@ -23,7 +23,7 @@ from bpmpipe.cli import (
     _say,
     _world,
     add_common_options,
-    add_picture_options,
+    add_test_outputs,
     one_rank_only,
     picture_series,
     write_pictures,
@@ -53,17 +53,6 @@ def _json_ready(value):
 
 def _print_json(obj):
     print(json.dumps(_json_ready(obj)))
-
-
-def _test_outputs(p, what):
-    p.add_argument("--specimen", metavar="FILE",
-                   help=f"specimen file from `bpmpipe genesis` (a {what}; default: make one "
-                        "from the specimen.* parameters)")
-    p.add_argument("--out", metavar="FILE",
-                   help="run file to write (.nc): curves, breaks, responses, parameters, "
-                        "provenance")
-    p.add_argument("--plot", metavar="FILE", help="curve plot to write (.png)")
-    add_picture_options(p)
 
 
 def _params(args, shape, extra=()):
@@ -296,7 +285,7 @@ def register(subparsers):
     b = subparsers.add_parser("bts", help="run a virtual Brazilian (diametral compression) "
                               "test", epilog=_parameter_help(), formatter_class=fmt)
     add_common_options(b)
-    _test_outputs(b, "disc")
+    add_test_outputs(b, "disc")
     b.set_defaults(func=cmd_bts)
 
     t = subparsers.add_parser("triaxial", help="run a virtual triaxial test with a "
@@ -305,7 +294,7 @@ def register(subparsers):
     add_common_options(t)
     t.add_argument("--confining", metavar="P",
                    help="confining stress sigma_3 in Pa (overrides test.confining_stress)")
-    _test_outputs(t, "cylinder")
+    add_test_outputs(t, "cylinder")
     t.set_defaults(func=cmd_triaxial)
 
     e = subparsers.add_parser("envelope", help="triaxial tests at several sigma_3 on one "
