@@ -45,7 +45,7 @@ from bpmpipe.dem.constants import BREAK_TENSION
 from bpmpipe.errors import InputError
 from bpmpipe.lab.curves import rows_to_curves
 from bpmpipe.lab.stopping import PeakWatch
-from bpmpipe.lab.ucs import TestResult, build_model
+from bpmpipe.lab.ucs import TestResult, build_model, run_record
 
 #: breaks within this fraction of the radius from the loaded diametral plane count as
 #: "near the loaded diameter" (a uniform spread over the disc puts 31.5 % there)
@@ -220,10 +220,6 @@ def run_bts(specimen, params, progress=None, observer=None, domain=None):
         "jaw_balls": int(len(left) + len(right)),
         "breaks_tension": int(curves["breaks_tension"][-1]),
         "breaks_shear": int(curves["breaks_shear"][-1]),
-        "particles": int(specimen.count),
-        "bonds": int(len(specimen.bond_a)),
-        "steps": int(model.step_count),
-        "wall_s": time.perf_counter() - start,
-        "timestep_s": float(model.dt),
+        **run_record(specimen, model, start),
     }
     return TestResult(curves, responses, model)

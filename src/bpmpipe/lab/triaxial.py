@@ -36,7 +36,7 @@ from bpmpipe.errors import InputError, SimulationError
 from bpmpipe.lab.curves import rows_to_curves
 from bpmpipe.lab.features import curve_features
 from bpmpipe.lab.stopping import PeakWatch
-from bpmpipe.lab.ucs import TestResult, build_model
+from bpmpipe.lab.ucs import TestResult, build_model, run_record
 
 #: servo walls move at most this fraction of the smallest radius per step: fast enough to
 #: push in the few balls that stand proud of the relaxed surface and to follow the
@@ -215,11 +215,7 @@ def run_triaxial(specimen, params, progress=None, observer=None):
         **features,
         "breaks_tension": int(curves["breaks_tension"][-1]),
         "breaks_shear": int(curves["breaks_shear"][-1]),
-        "particles": int(specimen.count),
-        "bonds": int(len(specimen.bond_a)),
         "consolidation_steps": int(consolidation_steps),
-        "steps": int(model.step_count),
-        "wall_s": time.perf_counter() - start,
-        "timestep_s": float(model.dt),
+        **run_record(specimen, model, start),
     }
     return TestResult(curves, responses, model)

@@ -30,6 +30,18 @@ CURVE_COLUMNS = ("step", "time", "axial_strain", "lateral_strain", "axial_stress
                  "breaks_tension", "breaks_shear")
 
 
+def run_record(specimen, model, start):
+    """The bookkeeping responses every virtual test reports: specimen size, steps, wall
+    time since ``start`` (a :func:`time.perf_counter` reading) and time step."""
+    return {
+        "particles": int(specimen.count),
+        "bonds": int(len(specimen.bond_a)),
+        "steps": int(model.step_count),
+        "wall_s": time.perf_counter() - start,
+        "timestep_s": float(model.dt),
+    }
+
+
 @dataclass
 class TestResult:
     """Curves, responses and the model at the end of a virtual test."""
@@ -201,10 +213,6 @@ def run_ucs(specimen, params, progress=None, domain=None, restart=None, resume=N
     responses.update({
         "breaks_tension": int(tension),
         "breaks_shear": int(shear),
-        "particles": int(specimen.count),
-        "bonds": int(len(specimen.bond_a)),
-        "steps": int(model.step_count),
-        "wall_s": time.perf_counter() - start,
-        "timestep_s": float(model.dt),
+        **run_record(specimen, model, start),
     })
     return TestResult(curves, responses, model)
