@@ -8,8 +8,11 @@ table below is the one place where defaults and allowed ranges live; validation,
 Units are SI except angles, which are in degrees (as PFC users write them).
 """
 
+import os
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from math import inf
+from pathlib import Path
 
 from bpmpipe.errors import InputError
 
@@ -139,7 +142,7 @@ CALIBRATION_FACTORS = (
 )
 
 
-def defaults():
+def defaults() -> dict[str, object]:
     """Flat dict of every parameter at its default."""
     return {key: spec.default for key, spec in SPECS.items()}
 
@@ -212,7 +215,8 @@ def flatten(tree, prefix=""):
     return flat
 
 
-def resolve(overrides=(), base=None):
+def resolve(overrides: Iterable[tuple[str, object]] = (),
+            base: Mapping[str, object] | None = None) -> dict[str, object]:
     """Defaults, then ``base`` (a flat dict), then ``overrides``; coerced and validated.
 
     Parameters
@@ -226,7 +230,14 @@ def resolve(overrides=(), base=None):
     -------
     dict
         Every parameter, validated.  ``contact.effective_modulus`` and
-        ``contact.stiffness_ratio`` are filled from the bond values when null.
+        ``contact.stiffness_ratio`` stay null when null; the model takes the bond values
+        for them (:class:`bpmpipe.dem.model.Model`).
+
+    Examples
+    --------
+    >>> p = resolve([("specimen.resolution", "6"), ("bond.tensile_strength", 2e8)])
+    >>> p["specimen.resolution"], p["bond.tensile_strength"]
+    (6.0, 200000000.0)
     """
     params = defaults()
     for key, value in list((base or {}).items()) + list(overrides):
@@ -236,34 +247,32 @@ def resolve(overrides=(), base=None):
     return params
 
 
-def effective(params):
-    """Copy of ``params`` with the null contact values replaced by the bond values."""
-    out = dict(params)
-    if out["contact.effective_modulus"] is None:
-        out["contact.effective_modulus"] = out["bond.effective_modulus"]
-    if out["contact.stiffness_ratio"] is None:
-        out["contact.stiffness_ratio"] = out["bond.stiffness_ratio"]
-    return out
+#: what errors about a config file call it (a library error names the file, not a flag)
+CONFIG_FILE = "config file"
 
 
-def load_config_sections(path):
+def load_config_sections(path: str | os.PathLike) -> dict[str, object]:
     """Read the physics sections (bond, contact, material, specimen, test) of a YAML file.
 
     Other top-level sections (the campaign's design, targets, ...) are ignored here.
-    """
-    import yaml
+    Numbers may be written ``2e8`` (:func:`bpmpipe.data.yamlio.load_yaml`).
 
+    Returns
+    -------
+    dict
+        Flat dotted keys, ready for ``resolve(base=...)``.
+
+    Raises
+    ------
+    FileInputError
+        Naming the config file: missing, unreadable, not YAML, or not a mapping.
+    """
+    from bpmpipe.data.yamlio import load_yaml
     from bpmpipe.errors import FileInputError
 
-    try:
-        with open(path) as fh:
-            tree = yaml.safe_load(fh) or {}
-    except OSError as exc:
-        raise FileInputError("--config", path, exc.strerror or str(exc)) from None
-    except yaml.YAMLError as exc:
-        raise FileInputError("--config", path, f"not valid YAML ({exc})") from None
+    tree = load_yaml(Path(path), role=CONFIG_FILE) or {}
     if not isinstance(tree, dict):
-        raise FileInputError("--config", path, "top level must be a mapping")
+        raise FileInputError(CONFIG_FILE, path, "top level must be a mapping")
     sections = {k: v for k, v in tree.items() if k in {"bond", "contact", "material",
                                                         "specimen", "test"}}
     return flatten(sections)
