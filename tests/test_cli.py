@@ -49,7 +49,7 @@ def test_missing_or_corrupt_specimen_exits_2(tmp_path, content):
     out = tmp_path / "run.nc"
     result = bpmpipe("ucs", "--specimen", str(specimen), "--out", str(out))
     assert result.returncode == 2
-    assert "--specimen" in result.stderr and str(specimen) in result.stderr
+    assert "specimen file" in result.stderr and str(specimen) in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
     assert not out.exists()
 

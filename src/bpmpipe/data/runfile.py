@@ -1,14 +1,24 @@
 """One netCDF file per virtual test: curves, break records, responses, every parameter
 and provenance (DESIGN §10).  Written atomically."""
 
+from __future__ import annotations
+
 import json
+import os
 
 import numpy as np
 import xarray as xr
 
 from bpmpipe.data.atomic import atomic_path
-from bpmpipe.data.netcdf import load_netcdf
+from bpmpipe.data.netcdf import check_format, load_netcdf, netcdf_attrs
 from bpmpipe.errors import FileInputError
+
+#: what errors about a run file call it
+RUN_FILE = "run file"
+#: the ``kind`` attribute of a run file
+RUN_KIND = "bpmpipe run"
+#: version of the run file layout this code writes and the newest it reads
+RUN_FORMAT_VERSION = 1
 
 #: units and long names of what a run file holds (CF-style attributes)
 CURVE_META = {
@@ -73,7 +83,8 @@ def _attr(value):
     return "null" if value is None else value
 
 
-def write_run(path, *, curves, responses, params, provenance, breaks, test="ucs"):
+def write_run(path: str | os.PathLike, *, curves: dict, responses: dict, params: dict,
+              provenance: dict, breaks: dict, test: str = "ucs") -> None:
     """Write a run file atomically.
 
     Parameters
@@ -105,25 +116,33 @@ def write_run(path, *, curves, responses, params, provenance, breaks, test="ucs"
     attrs = {"test": test, "parameters_json": json.dumps(params, sort_keys=True)}
     attrs.update({key: _attr(value) for key, value in params.items()})
     attrs.update(provenance)
+    attrs.update({"title": f"bpmpipe virtual {test} test", **netcdf_attrs(RUN_KIND,
+                                                                         RUN_FORMAT_VERSION)})
     ds = xr.Dataset(data, attrs=attrs)
     with atomic_path(path) as tmp:
         ds.to_netcdf(tmp, engine="netcdf4")
 
 
-def read_run(path):
+def read_run(path: str | os.PathLike) -> xr.Dataset:
     """Load a run file into memory.
+
+    Curves are the variables ``curve_<name>`` (dimension ``sample``), responses are
+    scalar variables (``ucs_pa``, ``young_pa``, ...), breaks are ``break_*``; every
+    parameter and the provenance are global attributes.
 
     Raises
     ------
     FileInputError
-        If the file is missing, unreadable or not a bpmpipe run file.
+        If the file is missing, unreadable, not a bpmpipe run file, or of a newer format
+        version than this bpmpipe reads.
     """
-    ds = load_netcdf(path, "run")
+    ds = load_netcdf(path, RUN_FILE)
+    check_format(ds, path, RUN_FILE, RUN_KIND, RUN_FORMAT_VERSION)
     if "parameters_json" not in ds.attrs:
-        raise FileInputError("run", path, "not a bpmpipe run file (no parameters_json)")
+        raise FileInputError(RUN_FILE, path, "not a bpmpipe run file (no parameters_json)")
     return ds
 
 
-def run_parameters(ds):
+def run_parameters(ds: xr.Dataset) -> dict:
     """The parameter dict a run was made with."""
     return json.loads(ds.attrs["parameters_json"])
