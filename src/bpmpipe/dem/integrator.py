@@ -55,8 +55,3 @@ def clear(force, torque):
             force[p, c] = 0.0
             torque[p, c] = 0.0
 
-
-def kinetic_energy(mass, inertia, vel, angvel):
-    """Translational plus rotational kinetic energy (J)."""
-    return 0.5 * float((mass * (vel**2).sum(axis=1)).sum()
-                       + (inertia * (angvel**2).sum(axis=1)).sum())

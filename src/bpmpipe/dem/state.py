@@ -50,8 +50,3 @@ class Particles:
     @property
     def count(self):
         return len(self.radius)
-
-    def set_density(self, density):
-        """Recompute mass and moment of inertia for a new grain density."""
-        self.mass[:] = density * (4.0 / 3.0) * np.pi * self.radius**3
-        self.inertia[:] = 0.4 * self.mass * self.radius**2
