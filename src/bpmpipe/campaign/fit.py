@@ -8,7 +8,6 @@ dataset with the same options instead of reading back a serialised fit.
 """
 
 import json
-import math
 
 import numpy as np
 import pandas as pd
@@ -16,6 +15,7 @@ import pandas as pd
 from bpmpipe.campaign.collect import STATUS_DONE, dataset_factors, dataset_levels
 from bpmpipe.campaign.layout import FIT_FIGURES, RESPONSES, SENSITIVITY_FIGURES
 from bpmpipe.data.atomic import atomic_path, write_text_atomic
+from bpmpipe.data.jsonable import plain
 from bpmpipe.doe.coding import CODED_PREFIX
 from bpmpipe.errors import InputError
 from bpmpipe.rsm import (
@@ -133,7 +133,7 @@ def write_fit_outputs(fits, layout):
             "terms": fit.model.term_labels,
             "eliminated": list(fit.eliminated),
             "excluded_runs": excluded,
-            "statistics": {k: _json_number(v) for k, v in fit.statistics.items()},
+            "statistics": plain(fit.statistics),
         }
     write_text_atomic(layout.fit_summary, json.dumps(summary, indent=2) + "\n")
     return summary
@@ -186,11 +186,3 @@ def sensitivity_finding(fit):
             ),
         }
     return finding
-
-
-def _json_number(value):
-    """A statistic as JSON: numpy scalars to Python, NaN and inf to None."""
-    if isinstance(value, int | np.integer):
-        return int(value)
-    number = float(value)
-    return number if math.isfinite(number) else None

@@ -32,7 +32,7 @@ import csv
 import json
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from importlib import resources
 from pathlib import Path
 
@@ -41,6 +41,7 @@ import numpy as np
 import yaml
 
 from bpmpipe.data.atomic import atomic_path, write_text_atomic
+from bpmpipe.data.jsonable import plain
 from bpmpipe.errors import FileInputError
 
 FORMAT = "bpmpipe-lab/1"
@@ -368,11 +369,6 @@ def curve_entry(file_name, columns):
                         for role in ROLES if role in columns}}
 
 
-def _plain_value(value):
-    mean = float(value.mean)
-    return mean if value.sd is None else {"mean": mean, "sd": float(value.sd)}
-
-
 def specimen_entry(specimen, curve_file=None):
     """The YAML mapping of one specimen in SI units (curve CSV named ``curve_file``)."""
     entry = {"id": specimen.id, "test": specimen.test}
@@ -383,7 +379,10 @@ def specimen_entry(specimen, curve_file=None):
     if specimen.geometry:
         entry["geometry"] = {k: float(v) for k, v in specimen.geometry.items()}
     if specimen.results:
-        entry["results"] = {k: _plain_value(v) for k, v in specimen.results.items()}
+        # YAML has .nan and .inf, so non-finite values are written and read back as such
+        entry["results"] = {k: plain(v.mean if v.sd is None else asdict(v),
+                                     nonfinite_as_none=False)
+                            for k, v in specimen.results.items()}
     if specimen.curve is not None:
         entry["curve"] = curve_entry(curve_file, specimen.curve.columns)
     return entry

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from bpmpipe.data.jsonable import plain
 from bpmpipe.errors import InputError
 from bpmpipe.rsm.terms import MAX_DEGREE, model_matrix, term_label
 from bpmpipe.rsm.transform import Transform
@@ -178,7 +179,7 @@ class ResponseSurface:
             "residual_variance": float(self.residual_variance),
             "residual_df": int(self.residual_df),
             "transform": self.transform.to_dict(),
-            "statistics": {key: _json_value(value) for key, value in self.statistics.items()},
+            "statistics": plain(self.statistics),
         }
 
     @classmethod
@@ -254,11 +255,3 @@ _REQUIRED_KEYS = (
 def as_surface(model):
     """A :class:`ResponseSurface` from itself or from its dict form."""
     return model if isinstance(model, ResponseSurface) else ResponseSurface.from_dict(model)
-
-
-def _json_value(value):
-    """A numeric statistic as a JSON value: numpy scalars to Python, NaN/inf to None."""
-    if isinstance(value, int | np.integer):
-        return int(value)
-    number = float(value)
-    return number if math.isfinite(number) else None
