@@ -24,6 +24,7 @@ from bpmpipe.lab.bts import (
 from bpmpipe.lab.stopping import PeakWatch
 from bpmpipe.specimen.genesis import Specimen, make_specimen
 from bpmpipe.specimen.io import save_specimen
+from bpmpipe.viz.vtk import read_vtu
 
 DISC = [("specimen.shape", "disc"), ("specimen.resolution", 12), ("specimen.seed", 11),
         ("test.progress_every", 0)]
@@ -121,11 +122,9 @@ def test_bts_writes_crack_picture_curve_plot_and_vtk_series(cli_run):
     series = ET.parse(folder / "vtk" / "bts.pvd").getroot()
     files = [d.get("file") for d in series.iter("DataSet")]
     assert len(files) >= 3  # first sample, every 10000 steps, final state
-    last = ET.parse(folder / "vtk" / files[-1]).getroot()
-    piece = last.find(".//Piece")
-    assert int(piece.get("NumberOfPoints")) == specimen.count
-    modes = last.find(".//CellData/DataArray[@Name='break_mode']").text.split()
-    broken = sum(1 for m in modes if m in ("1", "2"))
+    last = read_vtu(folder / "vtk" / files[-1])
+    assert len(last["radius"]) == specimen.count
+    broken = int(np.isin(last["break_mode"], (1, 2)).sum())
     assert broken == figures["breaks_tension"] + figures["breaks_shear"]
 
 

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from bpmpipe.data.runfile import read_run
+from bpmpipe.viz.vtk import read_vtu
 
 pytestmark = pytest.mark.mpi
 
@@ -43,9 +44,8 @@ def test_snapshots_at_the_first_sample_chosen_steps_and_the_end(serial):
     relax = 2000  # test.relax_steps: the loading's first sample is 10 steps later
     assert steps[:3] == [relax + 10, 3000, 6000]
     assert len(steps) == 4 and steps[3] > 6000
-    last = ET.parse(folder / "vtk" / files[-1]).getroot()
-    modes = next(a for a in last.iter("DataArray") if a.get("Name") == "break_mode")
-    assert {"1", "2"} & set(modes.text.split()), "the final snapshot shows broken bonds"
+    modes = read_vtu(folder / "vtk" / files[-1])["break_mode"]
+    assert np.isin(modes, (1, 2)).any(), "the final snapshot shows broken bonds"
     assert (folder / "cracks.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -53,7 +53,7 @@ def test_two_ranks_write_the_same_snapshots_as_one(serial, specimen_file, tmp_pa
     folder, files = serial
     assert ucs_with_pictures(specimen_file, tmp_path, ranks=2) == files
     for name in files:
-        assert (tmp_path / "vtk" / name).read_text() == (folder / "vtk" / name).read_text(), name
+        assert (tmp_path / "vtk" / name).read_bytes() == (folder / "vtk" / name).read_bytes(), name
 
 
 @pytest.mark.parametrize("command", [["triaxial", "--out", "run.nc"],

@@ -1,5 +1,5 @@
-"""VTK output: a well-formed UnstructuredGrid with particles as vertices and every bond
-as a line, broken bonds carrying their break mode (also after the model has dropped
+"""VTK output: a well-formed binary UnstructuredGrid with particles as vertices and every
+bond as a line, broken bonds carrying their break mode (also after the model has dropped
 them from its bond list), and a ParaView collection of the snapshots."""
 
 import xml.etree.ElementTree as ET
@@ -8,11 +8,10 @@ import numpy as np
 import pytest
 
 from bpmpipe.dem.bonds import BondedPairs
-from bpmpipe.dem.checkpoint import gather_state
 from bpmpipe.dem.constants import BOND_BROKEN, BREAK_SHEAR, BREAK_TENSION
 from bpmpipe.dem.model import Laws, Model
 from bpmpipe.dem.state import Particles
-from bpmpipe.viz.vtk import VTK_LINE, VTK_VERTEX, VtkSeries, vtu_text
+from bpmpipe.viz.vtk import VTK_LINE, VTK_VERTEX, VtkSeries, read_vtu, write_vtu
 
 
 def chain_model():
@@ -36,28 +35,41 @@ def chain_model():
     return model
 
 
-def arrays(root):
-    out = {}
-    for node in root.iter("DataArray"):
-        kind = float if node.get("type").startswith("Float") else int
-        out[node.get("Name")] = np.array([kind(v) for v in (node.text or "").split()])
-    return out
-
-
-def test_vtu_holds_particles_and_every_bond_with_its_break_mode():
+def test_vtu_holds_particles_and_every_bond_with_its_break_mode(tmp_path):
     model = chain_model()
-    root = ET.fromstring(vtu_text(gather_state(model)))
+    write_vtu(tmp_path / "chain.vtu", model)
+    root = ET.parse(tmp_path / "chain.vtu").getroot()
     piece = root.find(".//Piece")
     assert root.get("type") == "UnstructuredGrid"
     assert (int(piece.get("NumberOfPoints")), int(piece.get("NumberOfCells"))) == (4, 7)
-    a = arrays(root)
-    np.testing.assert_array_equal(a["types"], [VTK_VERTEX] * 4 + [VTK_LINE] * 3)
-    np.testing.assert_array_equal(a["offsets"], [1, 2, 3, 4, 6, 8, 10])
-    np.testing.assert_array_equal(a["connectivity"], [0, 1, 2, 3, 0, 1, 1, 2, 2, 3])
+    assert {a.get("format") for a in root.iter("DataArray")} == {"binary"}
+    a = read_vtu(tmp_path / "chain.vtu")
+    np.testing.assert_array_equal(a["cell_type"], [VTK_VERTEX] * 4 + [VTK_LINE] * 3)
+    np.testing.assert_array_equal(a["lines"], [[0, 1], [1, 2], [2, 3]])
+    np.testing.assert_array_equal(a["kind"], [0] * 4 + [1] * 3)
     np.testing.assert_array_equal(a["bond_state"], [-1] * 4 + [1, 0, 0])
     np.testing.assert_array_equal(a["break_mode"], [-1] * 4 + [0, BREAK_TENSION, BREAK_SHEAR])
-    np.testing.assert_allclose(a["position"].reshape(-1, 3), model.particles.pos)
+    np.testing.assert_array_equal(a["position"], model.particles.pos)
+    np.testing.assert_array_equal(a["gid"], [0, 1, 2, 3])
     np.testing.assert_allclose(a["radius"], 0.001)
+    assert a["velocity"].shape == (4, 3)
+
+
+def test_vtu_of_a_model_without_bonds(tmp_path):
+    model = chain_model()
+    model.bonds = model.bonds.subset(np.zeros(len(model.bonds.state), bool))
+    model.breaks = type(model.breaks).empty()
+    write_vtu(tmp_path / "loose.vtu", model)
+    a = read_vtu(tmp_path / "loose.vtu")
+    np.testing.assert_array_equal(a["cell_type"], [VTK_VERTEX] * 4)
+    assert a["lines"].shape == (0, 2)
+
+
+def test_vtu_bytes_do_not_depend_on_the_write(tmp_path):
+    model = chain_model()
+    write_vtu(tmp_path / "a.vtu", model)
+    write_vtu(tmp_path / "b.vtu", model)
+    assert (tmp_path / "a.vtu").read_bytes() == (tmp_path / "b.vtu").read_bytes()
 
 
 def test_series_writes_snapshots_every_n_steps_and_a_collection(tmp_path):

@@ -1,34 +1,36 @@
 """VTK XML output of a model for ParaView: particles and bonds with their break state.
 
-One ``.vtu`` file (VTK XML UnstructuredGrid, ASCII) per snapshot: every particle is a
-point and a VTK_VERTEX cell, every bonded pair a VTK_LINE cell between its two centres.
-Point data: ``radius``, ``velocity``, ``gid``.  Cell data: ``kind`` (0 particle, 1
-bond), ``bond_state`` (1 intact, 0 broken, -1 for particle cells), ``break_mode`` (0
-intact, 1 tension, 2 shear, -1 for particle cells) and ``bond_normal_force`` (N,
-tension positive).  In ParaView: Glyph (sphere, scale by ``radius``) on the points,
-Threshold on ``kind`` = 1 and colour by ``break_mode`` for the crack pattern.  A ``.pvd``
-collection lists the snapshots of a run with their simulated times.
+One ``.vtu`` file (VTK XML UnstructuredGrid, binary: zlib-compressed, base64-encoded
+arrays, written by meshio) per snapshot: every particle is a point and a VTK_VERTEX
+cell, every bonded pair a VTK_LINE cell between its two centres.  Point data:
+``radius``, ``velocity``, ``gid``.  Cell data: ``kind`` (0 particle, 1 bond),
+``bond_state`` (1 intact, 0 broken, -1 for particle cells), ``break_mode`` (0 intact, 1
+tension, 2 shear, -1 for particle cells) and ``bond_normal_force`` (N, tension
+positive).  In ParaView: Glyph (sphere, scale by ``radius``) on the points, Threshold on
+``kind`` = 1 and colour by ``break_mode`` for the crack pattern.  A ``.pvd`` collection
+lists the snapshots of a run with their simulated times.
+
+The points are the particles in global-id order and the bond lines in a fixed order, so
+a snapshot is byte-identical whatever the number of MPI ranks that made it.
+:func:`read_vtu` reads a snapshot back into arrays.
 
 Reference: Kitware, "VTK file formats" (VTK User's Guide, 11th ed., ch. 19; the XML
-UnstructuredGrid and Collection formats).
+UnstructuredGrid and Collection formats); N. Schlömer et al., meshio.
 """
 
 from pathlib import Path
 
+import meshio
 import numpy as np
 
-from bpmpipe.data.atomic import write_text_atomic
+from bpmpipe.data.atomic import atomic_path, write_text_atomic
 from bpmpipe.dem.checkpoint import gather_state
 
 VTK_VERTEX = 1
 VTK_LINE = 3
-
-
-def _array(name, values, vtk_type, components=1, fmt="%.9g"):
-    flat = np.asarray(values).reshape(-1)
-    text = " ".join(fmt % v for v in flat) if flat.size else ""
-    return (f'<DataArray type="{vtk_type}" Name="{name}" NumberOfComponents="{components}" '
-            f'format="ascii">{text}</DataArray>')
+#: how the arrays of a .vtu are stored (meshio's vtu writer options)
+VTU_OPTIONS = {"binary": True, "compression": "zlib"}
+CELL_FIELDS = ("kind", "bond_state", "break_mode", "bond_normal_force")
 
 
 def bond_lines(state):
@@ -62,51 +64,29 @@ def bond_lines(state):
             force)
 
 
-def vtu_text(state):
-    """The VTK XML UnstructuredGrid document of a gathered model state's particles and
-    bonds (see :func:`bond_lines`)."""
+def vtu_mesh(state):
+    """The particles and bonds of a gathered model state (see :func:`bond_lines`) as a
+    :class:`meshio.Mesh`: a ``vertex`` cell block of the particles, then a ``line`` block
+    of the bonds (left out when there are none)."""
     a, c, bond_state, mode, force = bond_lines(state)
     n, m = len(state["particle_gid"]), len(a)
-    connectivity = np.concatenate([np.arange(n, dtype=np.int64),
-                                   np.stack([a, c], axis=1).reshape(-1)])
-    offsets = np.concatenate([np.arange(1, n + 1, dtype=np.int64),
-                              n + 2 * np.arange(1, m + 1, dtype=np.int64)])
-    types = np.concatenate([np.full(n, VTK_VERTEX, np.uint8), np.full(m, VTK_LINE, np.uint8)])
+    cells = [("vertex", np.arange(n, dtype=np.int64).reshape(-1, 1))]
     minus = np.full(n, -1, np.int8)
-    kind = np.concatenate([np.zeros(n, np.int8), np.ones(m, np.int8)])
-    force = np.concatenate([np.zeros(n), force])
-    bond_state = np.concatenate([minus, bond_state])
-    mode = np.concatenate([minus, mode])
-    return "\n".join([
-        '<?xml version="1.0"?>',
-        '<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" '
-        'header_type="UInt64">',
-        "<UnstructuredGrid>",
-        f'<Piece NumberOfPoints="{n}" NumberOfCells="{n + m}">',
-        '<PointData Scalars="radius" Vectors="velocity">',
-        _array("radius", state["particle_radius"], "Float64"),
-        _array("velocity", state["particle_vel"], "Float64", 3),
-        _array("gid", state["particle_gid"], "Int64", fmt="%d"),
-        "</PointData>",
-        '<CellData Scalars="break_mode">',
-        _array("kind", kind, "Int8", fmt="%d"),
-        _array("bond_state", bond_state, "Int8", fmt="%d"),
-        _array("break_mode", mode, "Int8", fmt="%d"),
-        _array("bond_normal_force", force, "Float64"),
-        "</CellData>",
-        "<Points>",
-        _array("position", state["particle_pos"], "Float64", 3),
-        "</Points>",
-        "<Cells>",
-        _array("connectivity", connectivity, "Int64", fmt="%d"),
-        _array("offsets", offsets, "Int64", fmt="%d"),
-        _array("types", types, "UInt8", fmt="%d"),
-        "</Cells>",
-        "</Piece>",
-        "</UnstructuredGrid>",
-        "</VTKFile>",
-        "",
-    ])
+    cell_data = {"kind": [np.zeros(n, np.int8)], "bond_state": [minus],
+                 "break_mode": [minus], "bond_normal_force": [np.zeros(n)]}
+    if m:
+        cells.append(("line", np.stack([a, c], axis=1).astype(np.int64)))
+        for name, values in zip(CELL_FIELDS, (np.ones(m, np.int8), bond_state.astype(np.int8),
+                                              mode.astype(np.int8),
+                                              np.asarray(force, float)), strict=True):
+            cell_data[name].append(values)
+    point_data = {
+        "radius": np.asarray(state["particle_radius"], float),
+        "velocity": np.asarray(state["particle_vel"], float).reshape(n, 3),
+        "gid": np.asarray(state["particle_gid"], np.int64),
+    }
+    return meshio.Mesh(np.asarray(state["particle_pos"], float).reshape(n, 3), cells,
+                       point_data=point_data, cell_data=cell_data)
 
 
 def write_vtu(path, model):
@@ -116,7 +96,32 @@ def write_vtu(path, model):
     """
     state = gather_state(model)
     if model.domain.rank == 0:
-        write_text_atomic(path, vtu_text(state))
+        mesh = vtu_mesh(state)
+        with atomic_path(path) as tmp:
+            meshio.write(tmp, mesh, file_format="vtu", **VTU_OPTIONS)
+
+
+def read_vtu(path):
+    """A snapshot written by :func:`write_vtu` as arrays.
+
+    Returns
+    -------
+    dict
+        ``position`` (n, 3), ``radius``, ``velocity`` (n, 3), ``gid`` per particle;
+        ``cell_type`` (VTK_VERTEX or VTK_LINE) and the cell data ``kind``,
+        ``bond_state``, ``break_mode``, ``bond_normal_force`` per cell (the n particles
+        first, then the bonds); ``lines`` (m, 2), the point indices of each bond.
+    """
+    mesh = meshio.read(path, file_format="vtu")
+    codes = {"vertex": VTK_VERTEX, "line": VTK_LINE}
+    out = {"position": mesh.points, **mesh.point_data}
+    out["cell_type"] = np.concatenate([np.full(len(b.data), codes[b.type], np.uint8)
+                                       for b in mesh.cells])
+    for name in CELL_FIELDS:
+        out[name] = np.concatenate(mesh.cell_data[name])
+    lines = [b.data for b in mesh.cells if b.type == "line"]
+    out["lines"] = lines[0] if lines else np.zeros((0, 2), np.int64)
+    return out
 
 
 def pvd_text(entries):
