@@ -1,22 +1,12 @@
-"""Run ``bpmpipe`` in-process with the virtual-lab subcommands registered, whether or
-not :func:`bpmpipe.cli.build_parser` already calls :func:`bpmpipe.lab.commands.register`."""
+"""Run ``bpmpipe`` in-process (the virtual-lab subcommands among the others)."""
 
-import argparse
-
-from bpmpipe import cli
-from bpmpipe.lab.commands import register
+from bpmpipe.cli import main
 
 
 def run_cli(monkeypatch, argv):
-    """``bpmpipe.cli.main(argv)`` with ``bts``, ``triaxial``, ``envelope``, ``lab``."""
-    build = cli.build_parser
+    """``bpmpipe.cli.main(argv)`` with every argument made a string.
 
-    def with_lab():
-        parser = build()
-        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-        if "bts" not in sub.choices:
-            register(sub)
-        return parser
-
-    monkeypatch.setattr(cli, "build_parser", with_lab)
-    return cli.main([str(a) for a in argv])
+    ``monkeypatch`` is kept for the callers: the lab subcommands used to be patched
+    into the parser; now :func:`bpmpipe.cli.main.build_parser` has them.
+    """
+    return main([str(a) for a in argv])

@@ -336,7 +336,7 @@ def build_parser():
                         "specimen for scaling figures; default 1x1x1)")
     b.set_defaults(func=cmd_bench)
 
-    from bpmpipe.lab.commands import register as register_lab
+    from bpmpipe.cli.lab import register as register_lab
 
     register_lab(sub)
     return parser

@@ -1,7 +1,7 @@
 """Command-line subcommands of the virtual lab: ``bts``, ``triaxial``, ``envelope`` and
 ``lab show`` / ``lab import``.
 
-They follow the conventions of ``bpmpipe ucs`` (:mod:`bpmpipe.cli`): the same
+They follow the conventions of ``bpmpipe ucs`` (:mod:`bpmpipe.cli.main`): the same
 ``--config/--set/--json/--quiet`` options and parameter help, progress on stderr, one
 JSON object on stdout with ``--json`` (NaN written as null), bad input raised as
 :class:`~bpmpipe.errors.InputError` / :class:`~bpmpipe.errors.FileInputError` before
@@ -16,7 +16,7 @@ from pathlib import Path
 import yaml
 
 from bpmpipe import params as parameters
-from bpmpipe.cli import (
+from bpmpipe.cli.main import (
     _check_out,
     _parameter_help,
     _plain,
