@@ -12,7 +12,7 @@ import pytest
 import yaml
 from lab_cli import run_cli
 
-from bpmpipe.errors import FileInputError
+from bpmpipe.errors import FileInputError, InputError
 from bpmpipe.lab.labdata import LabData, Value, read_labdata, schema, write_labdata
 from bpmpipe.lab.labimport import import_machine_curve
 from bpmpipe.lab.labsummary import pooled, summarize
@@ -264,6 +264,37 @@ def test_lab_import_writes_a_curve_that_a_data_set_can_use(tmp_path, monkeypatch
     assert values["young"][0] == pytest.approx(YOUNG, rel=1e-6)
     assert values["ucs"][0] == pytest.approx(300e3 / area, rel=1e-9)
 
+
+
+@pytest.mark.parametrize(("quantity", "value", "triaxial"), [
+    ("diameter", -0.05, False), ("length", 0.0, False), ("machine_stiffness", -1.0, False),
+    ("confining", None, True)])
+def test_the_importer_names_the_bad_quantity_not_a_command_line_option(tmp_path, quantity,
+                                                                        value, triaxial):
+    raw = tmp_path / "raw.csv"
+    write_csv(raw, ["t", "F", "d"], [np.arange(5.0), np.arange(5.0), np.arange(5.0)])
+    given = {"diameter": 0.05, "length": 0.1, "machine_stiffness": math.inf,
+             "confining": None, quantity: value}
+    with pytest.raises(InputError) as caught:
+        import_machine_curve(raw, specimen_id="M1", test="triaxial" if triaxial else "ucs",
+                             time={"column": "t", "unit": "s"},
+                             load={"column": "F", "unit": "kN"},
+                             displacement={"column": "d", "unit": "mm"}, **given)
+    assert caught.value.parameter == quantity
+    assert str(caught.value).startswith(f"{quantity} = ") and "--" not in str(caught.value)
+
+
+def test_lab_import_names_the_option_and_the_value_as_given(tmp_path, monkeypatch, capsys):
+    raw = tmp_path / "raw.csv"
+    write_csv(raw, ["t", "F", "d"], [np.arange(5.0), np.arange(5.0), np.arange(5.0)])
+    out = tmp_path / "m1.csv"
+    code = run_cli(monkeypatch, ["lab", "import", raw, "--out", out, "--id", "M1", "--test",
+                                 "ucs", "--time", "t:s", "--load", "F:kN", "--displacement",
+                                 "d:mm", "--diameter", "-50", "--length", "100"])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["bpmpipe lab: error: --diameter = -50 is not allowed: must be > 0"]
+    assert not out.exists()
 
 # --- lab show ---------------------------------------------------------------------------
 def test_pooled_mean_and_sd_are_those_of_the_union_of_the_replicates():

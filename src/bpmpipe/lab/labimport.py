@@ -49,12 +49,12 @@ def import_machine_curve(raw_path, *, specimen_id, test, time, load, displacemen
     FileInputError
         A bad raw file (as :func:`bpmpipe.lab.labdata.read_curve`).
     """
-    for name, value in (("--diameter", diameter), ("--length", length),
-                        ("--machine-stiffness", machine_stiffness)):
+    for name, value in (("diameter", diameter), ("length", length),
+                        ("machine_stiffness", machine_stiffness)):
         if not value > 0:
             raise InputError(name, value, "must be > 0")
     if (test == "triaxial") != (confining is not None):
-        raise InputError("--confining", confining,
+        raise InputError("confining", confining,
                          "give it for a triaxial test and only for a triaxial test")
     columns = {"time": time, "axial_load": load, "axial_displacement": displacement}
     if lateral is not None:

@@ -32,7 +32,7 @@ def validate_dims(dims, size, extent, cutoff):
     the specimen: every sub-box must be at least one interaction cutoff wide."""
     dims = tuple(int(d) for d in dims)
     if len(dims) != 3 or min(dims) < 1 or int(np.prod(dims)) != size:
-        raise InputError("--decomposition", "x".join(map(str, dims)),
+        raise InputError("decomposition", "x".join(map(str, dims)),
                          f"px*py*pz must equal the number of ranks ({size})")
     for axis, (d, length) in enumerate(zip(dims, extent, strict=True)):
         if d > 1 and length / d < cutoff:
@@ -41,7 +41,7 @@ def validate_dims(dims, size, extent, cutoff):
                              f"the specimen is {length:.4g} m along {'xyz'[axis]}, so at most "
                              f"{most} sub-domains fit across it (each >= the interaction "
                              f"cutoff {cutoff:.3g} m); use fewer ranks or another "
-                             f"--decomposition")
+                             "decomposition")
     return dims
 
 
