@@ -8,7 +8,7 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 # one BLAS thread per process: runs and ranks are the parallelism (threads only contend)
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: setup run run-ci run-ucs test test-slow lint bench clean
+.PHONY: setup run run-ci run-ucs figures test test-slow lint bench clean
 
 setup: $(STAMP)
 
@@ -29,6 +29,11 @@ run-ci: setup
 # one default virtual UCS test, with its plot
 run-ucs: setup
 	$(BIN)/bpmpipe ucs --out results/default_ucs/run.nc --plot results/default_ucs/curve.png --json
+
+# the README's default UCS figures: docs/figures/default_ucs.json, docs/img/default_ucs.png,
+# and the table row (printed)
+figures: setup
+	$(BIN)/python -m bpmpipe.figures
 
 test: setup
 	$(BIN)/python -m pytest -m "not slow"
