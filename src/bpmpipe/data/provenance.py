@@ -14,13 +14,13 @@ import numpy as np
 import bpmpipe
 
 
-def config_hash(params):
+def config_hash(params: dict) -> str:
     """SHA-256 (first 16 hex digits) of a parameter mapping in canonical JSON form."""
     text = json.dumps(params, sort_keys=True, default=str, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def git_commit():
+def git_commit() -> str:
     """Commit of the bpmpipe source tree, with ``+dirty`` if it has local changes."""
     src = Path(bpmpipe.__file__).resolve().parent
     try:
@@ -37,7 +37,7 @@ def git_commit():
     return commit + ("+dirty" if dirty else "")
 
 
-def provenance(params, *, seed, ranks=1):
+def provenance(params: dict, *, seed: int, ranks: int = 1) -> dict[str, object]:
     """Attributes that say where a result came from.
 
     Parameters

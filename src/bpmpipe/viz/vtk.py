@@ -18,6 +18,10 @@ Reference: Kitware, "VTK file formats" (VTK User's Guide, 11th ed., ch. 19; the 
 UnstructuredGrid and Collection formats); N. Schlömer et al., meshio.
 """
 
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
 from pathlib import Path
 
 import meshio
@@ -64,7 +68,7 @@ def bond_lines(state):
             force)
 
 
-def vtu_mesh(state):
+def vtu_mesh(state: dict) -> meshio.Mesh:
     """The particles and bonds of a gathered model state (see :func:`bond_lines`) as a
     :class:`meshio.Mesh`: a ``vertex`` cell block of the particles, then a ``line`` block
     of the bonds (left out when there are none)."""
@@ -89,7 +93,7 @@ def vtu_mesh(state):
                        point_data=point_data, cell_data=cell_data)
 
 
-def write_vtu(path, model):
+def write_vtu(path: str | os.PathLike, model) -> None:
     """Write one snapshot of ``model`` to ``path`` (.vtu), atomically.
 
     Collective under MPI: every rank calls it, rank 0 writes the whole specimen.
@@ -101,7 +105,7 @@ def write_vtu(path, model):
             meshio.write(tmp, mesh, file_format="vtu", **VTU_OPTIONS)
 
 
-def read_vtu(path):
+def read_vtu(path: str | os.PathLike) -> dict[str, np.ndarray]:
     """A snapshot written by :func:`write_vtu` as arrays.
 
     Returns
@@ -154,7 +158,8 @@ class VtkSeries:
         Chosen steps.
     """
 
-    def __init__(self, folder, prefix, every=0, at_steps=()):
+    def __init__(self, folder: str | os.PathLike, prefix: str, every: int = 0,
+                 at_steps: Iterable[int] = ()):
         self.folder = Path(folder)
         self.prefix = prefix
         self.every = int(every)
