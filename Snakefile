@@ -2,17 +2,23 @@
 # -> validation on fresh seeds -> report.  See config/config.yaml (the user manual) and
 # DESIGN.md sections 7-10.
 #
-#   .venv/bin/snakemake                               # default campaign (profiles/default)
-#   .venv/bin/snakemake --workflow-profile profiles/ci      # tiny CI campaign
+#   make run      = .venv/bin/python -m bpmpipe.campaign run    (default campaign)
+#   make run-ci   = .venv/bin/python -m bpmpipe.campaign run --workflow-profile profiles/ci
 #   .venv/bin/snakemake --workflow-profile profiles/slurm   # on a SLURM cluster
 #   .venv/bin/snakemake --report results/<campaign>/snakemake-report.html
+# `bpmpipe.campaign run` runs Snakemake with these arguments under a lock of its own: a
+# second campaign started in this folder is refused, and after a kill the same command
+# resumes (it removes the killed run's stale Snakemake lock); see docs/campaign.md.
 #
-# The logic lives in the bpmpipe package; each rule runs one `bpmpipe` subcommand, whose
-# options carry exactly the part of the configuration that the rule depends on, so
-# Snakemake reruns a step when (and only when) its inputs or settings change.
+# The logic lives in the bpmpipe package; each rule runs one `bpmpipe` subcommand that
+# reads exactly its rule's `input:` files, given on its command line, and writes its
+# `output:` files; its options carry exactly the part of the configuration that the rule
+# depends on, so Snakemake reruns a step when (and only when) its inputs or settings
+# change.  Every rule has a log.  `snakemake --lint` is clean but for the warnings
+# justified in workflow/rules/common.smk (checked by tests/campaign/test_lint.py).
 import json
+import os
 import shlex
-import sys
 from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
@@ -28,6 +34,7 @@ from bpmpipe.campaign.layout import (
     CampaignLayout,
 )
 from bpmpipe.campaign.optimize import validation_settings
+from bpmpipe.campaign.report import report_inputs
 from bpmpipe.campaign.simulate import bpmpipe_executable, set_arguments
 from bpmpipe.data.provenance import git_commit
 
@@ -48,10 +55,19 @@ try:
 except ConfigError as error:
     raise WorkflowError(str(error)) from None
 
-# commands of the environment running Snakemake, as paths fixed at parse time: the
-# console script (genesis) and the campaign steps (`python -m bpmpipe.campaign`)
-BPMPIPE = bpmpipe_executable()
-CAMPAIGN_STEP = f"{shlex.quote(sys.executable)} -m bpmpipe.campaign"
+# The rules run `bpmpipe` (genesis, warm-up) and `python -m bpmpipe.campaign` (the
+# campaign steps) of the environment running Snakemake: its bin folder goes first on the
+# PATH of every job (jobs inherit Snakemake's environment; a cluster job re-reads this
+# file).  So the shell commands name no path: they stay the same text, and no job looks
+# changed, when the environment moves.
+envvars:
+    "PATH",
+
+
+ENVIRONMENT_BIN = str(Path(bpmpipe_executable()).parent)
+SEARCH_PATH = os.environ["PATH"]
+if SEARCH_PATH.split(os.pathsep)[:1] != [ENVIRONMENT_BIN]:
+    os.environ["PATH"] = os.pathsep.join([ENVIRONMENT_BIN, SEARCH_PATH])
 # the version of the code, which the numba cache warm-up depends on
 CODE_VERSION = f"{bpmpipe.__version__} {git_commit()}"
 CAMPAIGN_DIR = f"results/{CAMPAIGN.name}"
@@ -68,6 +84,17 @@ SETTINGS_OF = {
 VALIDATION_SEEDS = CAMPAIGN.validation_seeds()
 RANKS = CAMPAIGN.run["ranks"]
 MPI_LAUNCHER = CAMPAIGN.run["mpi_launcher"]
+
+# A simulation job takes `threads: RANKS` (one core per MPI rank), so locally Snakemake
+# runs at most cores // RANKS simulations at once: jobs x ranks <= cores.  Snakemake
+# would cut a job's threads down to --cores, but the run would still start RANKS ranks:
+# refuse that instead of oversubscribing.  (Under SLURM each run is its own allocation.)
+LOCAL_CORES = workflow.resource_settings.cores
+if (workflow.local_exec and not workflow.remote_exec and isinstance(LOCAL_CORES, int)
+        and RANKS > LOCAL_CORES):
+    raise WorkflowError(
+        f"run.ranks = {RANKS} MPI ranks per test is more than the {LOCAL_CORES} cores "
+        "Snakemake may use (--cores): lower run.ranks or give more cores")
 
 
 wildcard_constraints:

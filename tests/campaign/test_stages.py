@@ -14,6 +14,7 @@ from synthetic import campaign_config, write_synthetic_campaign, write_synthetic
 
 from bpmpipe.campaign.__main__ import main
 from bpmpipe.campaign.collect import read_dataset
+from bpmpipe.campaign.design import read_design
 from bpmpipe.campaign.layout import (
     FIT_FIGURES,
     FIT_TABLES,
@@ -21,6 +22,7 @@ from bpmpipe.campaign.layout import (
     SENSITIVITY_FIGURES,
 )
 from bpmpipe.campaign.optimize import validation_settings
+from bpmpipe.campaign.report import report_input_files, report_inputs, write_report
 from bpmpipe.campaign.tracking import campaign_status, run_table
 from bpmpipe.rsm import read_model
 from conftest import DEFAULT_CONFIG
@@ -29,20 +31,33 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
 def run_stages(layout, campaign, targets):
-    """collect, fit, sensitivity, optimize; the validation runs at the pick; validate, report."""
-    root = str(layout.root)
-    assert main(["collect", root]) == 0
-    assert main(["fit", root, "--transform", "ucs=none"]) == 0
-    assert main(["sensitivity", root]) == 0
-    assert main(["optimize", root, *[f"--target={k}={v!r}" for k, v in targets.items()]]) == 0
+    """collect, fit, sensitivity, optimize; the validation runs at the pick; validate, report.
+
+    Each stage is given its input and output files, as the Snakefile's rules give them.
+    """
+    design = read_design(layout.design)
+    runs = [layout.run(run_id) for run_id in design["run_id"]]
+    models = [layout.model(response) for response in RESPONSES]
+    assert main(["collect", "--design", layout.design, "--runs", *runs,
+                 "--out", layout.dataset]) == 0
+    assert main(["fit", "--dataset", layout.dataset, "--summary", layout.fit_summary,
+                 "--transform", "ucs=none"]) == 0
+    assert main(["sensitivity", "--dataset", layout.dataset,
+                 "--summary", layout.sensitivity_summary]) == 0
+    assert main(["optimize", "--design", layout.design, "--models", *models,
+                 "--out", layout.optimum, "--family", layout.family,
+                 *[f"--target={k}={v!r}" for k, v in targets.items()]]) == 0
     settings = validation_settings(layout.optimum)
     seeds = campaign.validation_seeds() if settings else []
     rng = np.random.default_rng(11)
     for seed in seeds:
         write_synthetic_run(layout.validation_run(seed), campaign, settings, seed, rng)
-    assert main(["validate", root, *[f"--seed={s}" for s in seeds],
+    assert main(["validate", "--optimum", layout.optimum, "--models", *models,
+                 "--seeds", *map(str, seeds), "--runs",
+                 *[layout.validation_run(s) for s in seeds], "--out", layout.validation,
                  "--tolerance=ucs=0.05", "--tolerance=young=0.03"]) == 0
-    assert main(["report", root]) == 0
+    assert main(["report", "--seeds", *map(str, seeds), "--inputs",
+                 *report_input_files(layout, seeds), "--out", layout.report]) == 0
 
 
 @pytest.fixture(scope="module")
@@ -202,5 +217,48 @@ def test_unreachable_targets_say_which_range_to_widen(unreachable):
 
 
 def test_bad_stage_input_is_exit_code_2(tmp_path, capsys):
-    assert main(["collect", str(tmp_path)]) == 2
+    assert main(["collect", "--design", str(tmp_path / "design.csv"), "--runs",
+                 str(tmp_path / "runs" / "f01.nc"), "--out",
+                 str(tmp_path / "campaign.nc")]) == 2
     assert "design" in capsys.readouterr().err
+
+
+def test_collect_reads_exactly_the_run_files_it_is_given(reached, tmp_path, capsys):
+    _, layout = reached
+    design = read_design(layout.design)
+    runs = [layout.run(run_id) for run_id in design["run_id"]]
+    out = str(tmp_path / "campaign.nc")
+    assert main(["collect", "--design", layout.design, "--runs", *runs[1:],
+                 "--out", out]) == 2
+    assert design["run_id"].iloc[0] in capsys.readouterr().err
+    assert main(["collect", "--design", layout.design, "--runs", *runs, runs[0],
+                 "--out", out]) == 2
+    assert "one run file per design run" in capsys.readouterr().err
+
+
+def test_report_refuses_inputs_other_than_what_it_reads(reached, tmp_path, capsys):
+    campaign, layout = reached
+    seeds = campaign.validation_seeds()
+    files = report_input_files(layout, seeds)
+    assert main(["report", "--seeds", *map(str, seeds), "--inputs", *files[1:],
+                 "--out", str(tmp_path / "report.html")]) == 2
+    assert "exactly the files the report reads" in capsys.readouterr().err
+
+
+def test_report_reads_only_its_declared_inputs(reached, tmp_path):
+    """A copy of the campaign holding only the report's inputs makes the same report."""
+    campaign, layout = reached
+    seeds = campaign.validation_seeds()
+    copy = tmp_path / "synthetic"
+    for path in report_input_files(layout, seeds):
+        if Path(path).exists():  # the synthetic campaign has no specimen files
+            target = copy / Path(path).relative_to(layout.root)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(path, target)
+    assert not (copy / "runs").exists()
+    copied = type(layout)(copy)
+    assert set(report_inputs(copied, seeds)) == set(report_inputs(layout, seeds))
+    page = Path(write_report(copied, seeds, copy / "report.html")).read_text()
+    assert "<b>a03</b>" in page and "kinetic energy diverged at step 812" in page
+    assert page.count("data:image/png;base64,") == Path(layout.report).read_text().count(
+        "data:image/png;base64,")

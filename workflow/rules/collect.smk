@@ -1,6 +1,12 @@
 # All design runs in one dataset (dimension `run`; curves on a common strain grid).
+#
+# It reads exactly the run file of every design run: a run that failed as a simulation
+# has a failure run file (the job succeeded, see simulate.smk), so it is collected as
+# failed; a run that did not finish has none, so collect waits for it (the other runs go
+# on, and the next invocation retries it).
 
 
+# lint: software is the bpmpipe environment (common.smk)
 rule collect:
     input:
         design=L.design,
@@ -10,4 +16,5 @@ rule collect:
     log:
         L.log("collect"),
     shell:
-        "{CAMPAIGN_STEP} collect {CAMPAIGN_DIR} > {log} 2>&1"
+        "python -m bpmpipe.campaign collect --design {input.design} --runs {input.runs}"
+        " --out {output} > {log} 2>&1"

@@ -1,4 +1,12 @@
 # Helper functions of the rules (no rules here).
+#
+# `snakemake --lint` (tests/campaign/test_lint.py keeps it so) warns about one thing only,
+# once per job-running step, "Specify a conda environment or container for each
+# rule.".  Justified: every rule runs the bpmpipe package of the environment that runs
+# Snakemake (`make setup` installs it from pyproject.toml, with MPI for the local
+# machine); a conda environment or container per rule would be a second, untested copy
+# of that environment, and a container's MPI would not match a cluster's.  Each rule
+# carries the marker `# lint: software is the bpmpipe environment (common.smk)`.
 
 
 def quoted(arguments):
@@ -20,3 +28,24 @@ def planned_validation_seeds(wildcards):
     """The validation seeds if the targets were reachable, else none (after the checkpoint)."""
     optimum = checkpoints.optimize.get().output.optimum
     return VALIDATION_SEEDS if validation_settings(optimum) else []
+
+
+def validation_runs(wildcards):
+    """The validation run files (after the checkpoint; none if the targets were not reachable)."""
+    return [L.validation_run(seed) for seed in planned_validation_seeds(wildcards)]
+
+
+# The files the report reads (bpmpipe.campaign.report.report_inputs): those known before
+# the checkpoint, and the validation runs and their specimens, known after it.
+REPORT_INPUTS = report_inputs(L, [])
+REPORT_AFTER_CHECKPOINT = ("validation_runs", "specimens")
+
+
+def report_files_before_checkpoint(wildcards):
+    """Input function: the report's files known before the checkpoint, by name."""
+    return {k: v for k, v in REPORT_INPUTS.items() if k not in REPORT_AFTER_CHECKPOINT}
+
+
+def report_files_after_checkpoint(name):
+    """Input function: the report's files ``name`` for the validation seeds."""
+    return lambda wildcards: report_inputs(L, planned_validation_seeds(wildcards))[name]

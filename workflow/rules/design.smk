@@ -5,6 +5,7 @@
 # validation settings does not touch physics.yaml, so no finished run is redone.
 
 
+# lint: software is the bpmpipe environment (common.smk)
 rule campaign_config:
     output:
         L.record,
@@ -13,9 +14,11 @@ rule campaign_config:
     log:
         L.log("campaign_config"),
     shell:
-        "{CAMPAIGN_STEP} write-config --json {params.json:q} --out {output} > {log} 2>&1"
+        "python -m bpmpipe.campaign write-config --json {params.json:q} --out {output}"
+        " > {log} 2>&1"
 
 
+# lint: software is the bpmpipe environment (common.smk)
 rule physics_config:
     output:
         L.physics,
@@ -24,9 +27,11 @@ rule physics_config:
     log:
         L.log("physics_config"),
     shell:
-        "{CAMPAIGN_STEP} write-config --json {params.json:q} --out {output} > {log} 2>&1"
+        "python -m bpmpipe.campaign write-config --json {params.json:q} --out {output}"
+        " > {log} 2>&1"
 
 
+# lint: software is the bpmpipe environment (common.smk)
 rule specimen_config:
     output:
         L.specimen_config,
@@ -35,9 +40,11 @@ rule specimen_config:
     log:
         L.log("specimen_config"),
     shell:
-        "{CAMPAIGN_STEP} write-config --json {params.json:q} --out {output} > {log} 2>&1"
+        "python -m bpmpipe.campaign write-config --json {params.json:q} --out {output}"
+        " > {log} 2>&1"
 
 
+# lint: software is the bpmpipe environment (common.smk)
 rule design:
     output:
         report(L.design, caption="../report/design.rst", category="Design"),
@@ -56,4 +63,4 @@ rule design:
     log:
         L.log("design"),
     shell:
-        "{CAMPAIGN_STEP} design {CAMPAIGN_DIR} {params.args} > {log} 2>&1"
+        "python -m bpmpipe.campaign design --out {output} {params.args} > {log} 2>&1"

@@ -1,5 +1,6 @@
 # Response surfaces: quadratic OLS in coded factors, ANOVA, backward elimination, tables,
-# model files, predicted-vs-actual and residual figures.
+# model files, predicted-vs-actual and residual figures.  The command is given the
+# summary; it writes the other outputs beside it, as bpmpipe.campaign.layout names them.
 
 FIT_ARGUMENTS = quoted(
     [f"--transform={response}={name}" for response, name in CAMPAIGN.fit["transform"].items()]
@@ -8,9 +9,10 @@ FIT_ARGUMENTS = quoted(
 )
 
 
+# lint: software is the bpmpipe environment (common.smk)
 rule fit:
     input:
-        L.dataset,
+        dataset=L.dataset,
     output:
         summary=report(L.fit_summary, caption="../report/fit_summary.rst",
                        category="Response surfaces"),
@@ -28,4 +30,5 @@ rule fit:
     log:
         L.log("fit"),
     shell:
-        "{CAMPAIGN_STEP} fit {CAMPAIGN_DIR} {params.args} > {log} 2>&1"
+        "python -m bpmpipe.campaign fit --dataset {input.dataset} --summary {output.summary}"
+        " {params.args} > {log} 2>&1"

@@ -3,6 +3,7 @@
 # optimum.json says which factor range to widen (no extrapolation).
 
 
+# lint: software is the bpmpipe environment (common.smk)
 checkpoint optimize:
     input:
         models=[L.model(response) for response in RESPONSES],
@@ -26,4 +27,5 @@ checkpoint optimize:
     log:
         L.log("optimize"),
     shell:
-        "{CAMPAIGN_STEP} optimize {CAMPAIGN_DIR} {params.args} > {log} 2>&1"
+        "python -m bpmpipe.campaign optimize --design {input.design} --models {input.models}"
+        " --out {output.optimum} --family {output.family} {params.args} > {log} 2>&1"

@@ -1,18 +1,20 @@
-# The self-contained HTML report (also registered with `snakemake --report`).
+# The self-contained HTML report (also registered with `snakemake --report`).  Its inputs
+# are every file it reads, named by bpmpipe.campaign.report.report_inputs (the stages'
+# outputs, the validation runs and their specimens); the command refuses any other list.
 
 
+# lint: software is the bpmpipe environment (common.smk)
 rule report:
     input:
-        record=L.record,
-        design=L.design,
-        dataset=L.dataset,
-        fit=L.fit_summary,
-        sensitivity=L.sensitivity_summary,
-        optimum=L.optimum,
-        validation=L.validation,
+        unpack(report_files_before_checkpoint),
+        validation_runs=report_files_after_checkpoint("validation_runs"),
+        specimens=report_files_after_checkpoint("specimens"),
     output:
         report(L.report, caption="../report/report.rst", category="Report"),
+    params:
+        seeds=lambda wildcards: quoted(planned_validation_seeds(wildcards)),
     log:
         L.log("report"),
     shell:
-        "{CAMPAIGN_STEP} report {CAMPAIGN_DIR} > {log} 2>&1"
+        "python -m bpmpipe.campaign report --seeds {params.seeds} --inputs {input}"
+        " --out {output} > {log} 2>&1"

@@ -1,12 +1,14 @@
 # Sensitivity: standardized effects (Pareto), main effects, interactions, contours of the
 # two strongest factors, and the check of the seed paper's finding (E governed by the bond
 # modulus, UCS by tensile strength and cohesion).  The fit is refitted with the same
-# options (it is deterministic).
+# options (it is deterministic).  The command is given the summary; it writes the other
+# outputs beside it, as bpmpipe.campaign.layout names them.
 
 
+# lint: software is the bpmpipe environment (common.smk)
 rule sensitivity:
     input:
-        L.dataset,
+        dataset=L.dataset,
     output:
         summary=report(L.sensitivity_summary, caption="../report/sensitivity_summary.rst",
                        category="Sensitivity"),
@@ -23,4 +25,5 @@ rule sensitivity:
     log:
         L.log("sensitivity"),
     shell:
-        "{CAMPAIGN_STEP} sensitivity {CAMPAIGN_DIR} {params.args} > {log} 2>&1"
+        "python -m bpmpipe.campaign sensitivity --dataset {input.dataset}"
+        " --summary {output.summary} {params.args} > {log} 2>&1"

@@ -1,9 +1,12 @@
 # One virtual UCS test per design point.
 #
-# threads 1 and resources mpi/tasks: with run.ranks = 1 the test runs as a plain process;
-# with ranks > 1 `bpmpipe simulate` starts it as `{resources.mpi} -n {resources.tasks}
-# bpmpipe ucs ...`, locally or inside the SLURM allocation (the slurm executor submits a
-# rule with an mpi resource as `sbatch --ntasks={tasks}` and runs this command as is).
+# threads = run.ranks, and resources mpi/tasks: with run.ranks = 1 the test runs as a
+# plain process; with ranks > 1 `bpmpipe simulate` starts it as `{resources.mpi} -n
+# {resources.tasks} bpmpipe ucs ...`, locally or inside the SLURM allocation (the slurm
+# executor submits a rule with an mpi resource as `sbatch --ntasks={tasks}` and runs this
+# command as is; profiles/slurm asks for 1 CPU per task).  Locally a job holds one core per
+# rank (`threads`), so Snakemake runs at most cores // ranks tests at once: jobs x ranks
+# <= cores, never oversubscribed (the Snakefile refuses ranks > cores).
 #
 # Outcome (see bpmpipe.campaign.simulate): done -> run file; a simulation failure (exit 3)
 # -> a failure run file, the job succeeds, the report lists the run as failed with the
@@ -11,6 +14,7 @@
 # on (--keep-going) and the next invocation retries it.
 
 
+# lint: software is the bpmpipe environment (common.smk)
 rule simulate:
     input:
         config=L.physics,
@@ -21,13 +25,13 @@ rule simulate:
     params:
         settings=design_run_settings,
         seed=lambda wildcards: SEED_OF[wildcards.run_id],
-    threads: 1
+    threads: RANKS
     resources:
         mpi=MPI_LAUNCHER,
         tasks=RANKS,
     log:
         L.log("simulate", "{run_id}"),
     shell:
-        "{CAMPAIGN_STEP} simulate --config {input.config} --specimen {input.specimen}"
+        "python -m bpmpipe.campaign simulate --config {input.config} --specimen {input.specimen}"
         " --seed {params.seed} {params.settings} --out {output} --ranks {resources.tasks}"
         " --mpi-launcher {resources.mpi} --label {wildcards.run_id} > {log} 2>&1"

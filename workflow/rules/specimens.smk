@@ -8,6 +8,7 @@
 # if it is deleted, every job that depends on it reruns.)
 
 
+# lint: software is the bpmpipe environment (common.smk)
 rule warm_cache:
     output:
         L.warmup,
@@ -16,9 +17,10 @@ rule warm_cache:
     log:
         L.log("warm_cache"),
     shell:
-        "{BPMPIPE} warmup --json > {output}.tmp 2> {log} && mv {output}.tmp {output}"
+        "bpmpipe warmup --json > {output}.tmp 2> {log} && mv {output}.tmp {output}"
 
 
+# lint: software is the bpmpipe environment (common.smk)
 rule specimen:
     input:
         config=L.specimen_config,
@@ -28,5 +30,5 @@ rule specimen:
     log:
         L.log("specimens", "seed_{seed}"),
     shell:
-        "{BPMPIPE} genesis --config {input.config} --seed {wildcards.seed} --out {output}"
+        "bpmpipe genesis --config {input.config} --seed {wildcards.seed} --out {output}"
         " --json > {log} 2>&1"

@@ -1,7 +1,9 @@
 # Validation: fresh UCS tests at the pick on validation.replicates new seeds, compared
-# with the prediction and its interval (validation.json).
+# with the prediction and its interval (validation.json).  A validation run is an MPI job
+# like a design run (see simulate.smk: threads = ranks).
 
 
+# lint: software is the bpmpipe environment (common.smk)
 rule validation_run:
     input:
         optimum=L.optimum,
@@ -12,30 +14,35 @@ rule validation_run:
         L.validation_run("{seed}"),
     params:
         settings=lambda wildcards, input: quoted(set_arguments(validation_settings(input.optimum))),
-    threads: 1
+    threads: RANKS
     resources:
         mpi=MPI_LAUNCHER,
         tasks=RANKS,
     log:
         L.log("validation", "s{seed}"),
     shell:
-        "{CAMPAIGN_STEP} simulate --config {input.config} --specimen {input.specimen}"
-        " --seed {wildcards.seed} {params.settings} --out {output} --ranks {resources.tasks}"
-        " --mpi-launcher {resources.mpi} --label validation-s{wildcards.seed} > {log} 2>&1"
+        "python -m bpmpipe.campaign simulate --config {input.config}"
+        " --specimen {input.specimen} --seed {wildcards.seed} {params.settings}"
+        " --out {output} --ranks {resources.tasks} --mpi-launcher {resources.mpi}"
+        " --label validation-s{wildcards.seed} > {log} 2>&1"
 
 
+# lint: software is the bpmpipe environment (common.smk)
 rule validate:
     input:
         optimum=L.optimum,
-        runs=lambda wildcards: [L.validation_run(s) for s in planned_validation_seeds(wildcards)],
+        models=[L.model(response) for response in RESPONSES],
+        runs=validation_runs,
     output:
         report(L.validation, caption="../report/validation.rst", category="Validation"),
     params:
-        args=lambda wildcards: quoted(
-            [f"--seed={s}" for s in planned_validation_seeds(wildcards)]
-            + [f"--tolerance={r}={t!r}" for r, t in CAMPAIGN.validation["tolerance"].items()]
+        seeds=lambda wildcards: quoted(planned_validation_seeds(wildcards)),
+        args=quoted(
+            [f"--tolerance={r}={t!r}" for r, t in CAMPAIGN.validation["tolerance"].items()]
         ),
     log:
         L.log("validate"),
     shell:
-        "{CAMPAIGN_STEP} validate {CAMPAIGN_DIR} {params.args} > {log} 2>&1"
+        "python -m bpmpipe.campaign validate --optimum {input.optimum}"
+        " --models {input.models} --seeds {params.seeds} --runs {input.runs}"
+        " --out {output} {params.args} > {log} 2>&1"

@@ -21,6 +21,9 @@ def main(argv=None):
         description="The steps of a bpmpipe calibration campaign (run by the Snakefile) and "
                     "its progress commands.  Units are SI (angles in degrees).")
     register(parser.add_subparsers(dest="command", required=True))
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["run"] and argv[1:2] not in (["--"], ["-h"], ["--help"]):
+        argv = ["run", "--", *argv[1:]]  # everything after `run` is Snakemake's
     args = parser.parse_args(argv)
     try:
         return args.func(args)

@@ -1,12 +1,16 @@
 """The campaign subcommands of ``bpmpipe`` (what the Snakemake rules run).
 
 :func:`register` adds them to the ``bpmpipe`` parser; each sets ``func`` to a function
-of the parsed arguments that returns the exit code.  Stage commands take the campaign
-folder (``results/<campaign>``) and read and write the files of
-:class:`~bpmpipe.campaign.layout.CampaignLayout` in it; their options carry the parts
-of the configuration the stage depends on, so Snakemake reruns a stage exactly when
-those change.  Bad input raises :class:`~bpmpipe.errors.InputError` or
-:class:`~bpmpipe.errors.FileInputError` (exit code 2 from the ``bpmpipe`` entry point).
+of the parsed arguments that returns the exit code.  Stage commands read exactly
+the files given on their command line (the rule's ``{input}``) and write the files given
+(``{output}``; a stage with many outputs is given one, and writes the others beside it as
+:class:`~bpmpipe.campaign.layout.CampaignLayout` names them), so the Snakemake DAG knows
+what every step reads.  Their options carry the parts of the configuration the stage
+depends on, so Snakemake reruns a stage exactly when those change.  ``runs`` and
+``status`` take the campaign folder (``results/<campaign>``) and look at whatever is
+in it; ``run`` starts the campaign (:mod:`bpmpipe.campaign.launch`).  Bad input raises
+:class:`~bpmpipe.errors.InputError` or :class:`~bpmpipe.errors.FileInputError` (exit
+code 2 from the ``bpmpipe`` entry point).
 """
 
 import argparse
@@ -16,6 +20,7 @@ from pathlib import Path
 
 import yaml
 
+from bpmpipe.campaign import launch
 from bpmpipe.campaign.layout import RESPONSES, CampaignLayout, failure_record
 from bpmpipe.data.atomic import write_text_atomic
 from bpmpipe.errors import InputError
@@ -49,7 +54,14 @@ def register(subparsers):
     p.add_argument("--out", required=True, metavar="FILE", help="YAML file to write")
     p.set_defaults(func=cmd_write_config)
 
-    p = stage("design", "write the CCD table of a campaign (design.csv)", cmd_design)
+    def command(name, help_text, func, description=None):
+        parser = subparsers.add_parser(name, help=help_text, description=description or
+                                       help_text, formatter_class=raw)
+        parser.set_defaults(func=func)
+        return parser
+
+    p = command("design", "write the CCD table of a campaign (design.csv)", cmd_design)
+    p.add_argument("--out", required=True, metavar="FILE", help="design table to write")
     p.add_argument("--factor", action="append", required=True, type=_factor_range,
                    metavar="NAME=LOW:HIGH",
                    help="a factor and its range in natural units (SI; angles in degrees), "
@@ -94,7 +106,14 @@ def register(subparsers):
     p.add_argument("--label", metavar="TEXT", help="run id for messages (default: file name)")
     p.set_defaults(func=cmd_simulate)
 
-    p = stage("collect", "gather the design runs into one dataset (campaign.nc)", cmd_collect)
+    p = command("collect", "gather the design runs into one dataset (campaign.nc)",
+                cmd_collect)
+    p.add_argument("--design", required=True, metavar="FILE", help="design table (design.csv)")
+    p.add_argument("--runs", required=True, nargs="+", metavar="FILE",
+                   help="the run file of every design run (runs/<run id>.nc; a failed "
+                        "simulation's failure run file counts)")
+    p.add_argument("--out", required=True, metavar="FILE", help="dataset to write "
+                   "(<campaign>/campaign.nc; the campaign is named after its folder)")
     p.add_argument("--strain-points", type=int, default=201, metavar="N",
                    help="points of the common axial-strain grid of the curves (default 201)")
 
@@ -103,7 +122,12 @@ def register(subparsers):
         ("sensitivity", "standardized effects, effect and contour plots, factor importance",
          cmd_sensitivity),
     ):
-        p = stage(name, help_text, func)
+        p = command(name, help_text, func)
+        p.add_argument("--dataset", required=True, metavar="FILE",
+                       help="campaign dataset (campaign.nc)")
+        p.add_argument("--summary", required=True, metavar="FILE",
+                       help=f"summary to write ({name}/summary.json); the other outputs are "
+                            "written beside it, named as the campaign layout names them")
         p.add_argument("--transform", action="append", type=_response_value(str), default=[],
                        metavar="RESPONSE=NAME",
                        help="response transform: none, log or boxcox; responses "
@@ -113,8 +137,13 @@ def register(subparsers):
         p.add_argument("--p-to-remove", type=float, default=0.05, metavar="P",
                        help="elimination threshold p-value, in (0, 1) (default 0.05)")
 
-    p = stage("optimize", "calibrate: factor settings that hit the targets (optimum.json)",
-              cmd_optimize)
+    p = command("optimize", "calibrate: factor settings that hit the targets (optimum.json)",
+                cmd_optimize)
+    p.add_argument("--design", required=True, metavar="FILE", help="design table (design.csv)")
+    p.add_argument("--models", required=True, nargs="+", metavar="FILE",
+                   help="the response surfaces, one per response (models/<response>.json)")
+    p.add_argument("--out", required=True, metavar="FILE", help="optimum.json to write")
+    p.add_argument("--family", required=True, metavar="FILE", help="family.csv to write")
     p.add_argument("--target", action="append", required=True,
                    type=_response_value(float), metavar="RESPONSE=VALUE",
                    help="lab target: ucs=<Pa>, young=<Pa>, poisson=<1>; repeatable")
@@ -134,18 +163,32 @@ def register(subparsers):
     p.add_argument("--level", type=float, default=0.95, metavar="L",
                    help="coverage of the prediction intervals (default 0.95)")
 
-    p = stage("validate", "compare validation runs with the prediction (validation.json)",
-              cmd_validate)
-    p.add_argument("--seed", action="append", type=int, default=[], metavar="S",
-                   help="seed of a validation run validation/s<S>.nc; repeatable (none when "
-                        "the targets were not reachable)")
+    p = command("validate", "compare validation runs with the prediction (validation.json)",
+                cmd_validate)
+    p.add_argument("--optimum", required=True, metavar="FILE", help="optimum.json")
+    p.add_argument("--models", required=True, nargs="+", metavar="FILE",
+                   help="the response surfaces, one per response (models/<response>.json)")
+    p.add_argument("--seeds", nargs="*", type=int, default=[], metavar="S",
+                   help="seeds of the validation runs (none when the targets were not "
+                        "reachable)")
+    p.add_argument("--runs", nargs="*", default=[], metavar="FILE",
+                   help="the validation run of each seed of --seeds, in the same order")
+    p.add_argument("--out", required=True, metavar="FILE", help="validation.json to write")
     p.add_argument("--tolerance", action="append", type=_response_value(float), default=[],
                    metavar="RESPONSE=T",
                    help="acceptance bound on |mean / target - 1|, e.g. ucs=0.05")
 
-    p = stage("report", "write the self-contained HTML report (report.html)", cmd_report)
-    p.add_argument("--out", metavar="FILE", help="where to write it (default "
-                   "CAMPAIGN_DIR/report.html)")
+    p = command("report", "write the self-contained HTML report (report.html)", cmd_report,
+                description="Write the report.  --inputs are exactly the files it reads "
+                            "(bpmpipe.campaign.report.report_inputs lists them for the "
+                            "campaign folder of --out and the validation seeds); any other "
+                            "list is an error.")
+    p.add_argument("--out", required=True, metavar="FILE", help="<campaign>/report.html")
+    p.add_argument("--seeds", nargs="*", type=int, default=[], metavar="S",
+                   help="seeds of the validation runs (none when the targets were not "
+                        "reachable)")
+    p.add_argument("--inputs", required=True, nargs="+", metavar="FILE",
+                   help="every file the report reads")
 
     p = stage("runs", "list every run: id, point type, factors, status, UCS [MPa], "
                       "E [GPa], nu, wall time [s]", cmd_runs)
@@ -155,6 +198,13 @@ def register(subparsers):
     p = stage("status", "how much of a campaign is done, what failed, what remains",
               cmd_status)
     p.add_argument("--json", action="store_true", help="print one JSON object")
+
+    p = command("run", "run the campaign (Snakemake), one at a time in this folder",
+                cmd_run, description=launch.__doc__)
+    p.add_argument("snakemake_args", nargs=argparse.REMAINDER, metavar="SNAKEMAKE_ARGUMENTS",
+                   help="passed on to Snakemake, e.g. --workflow-profile profiles/ci (after "
+                        "`--` when the first is an option: `bpmpipe run -- -j 2`; "
+                        "`python -m bpmpipe.campaign run` needs no `--`)")
 
 
 def cmd_write_config(args):
@@ -181,9 +231,8 @@ def cmd_design(args):
     table = design_table(factors, fraction=args.fraction, alpha=args.alpha, levels=args.levels,
                          center_points=args.center_points, base_seed=args.base_seed,
                          centre_replicate_seeds=not args.shared_centre_seed)
-    layout = CampaignLayout(args.campaign_dir)
-    write_design(table, layout.design)
-    print(f"design: {len(table)} runs -> {layout.design}", file=sys.stderr)
+    write_design(table, args.out)
+    print(f"design: {len(table)} runs -> {args.out}", file=sys.stderr)
     return 0
 
 
@@ -208,25 +257,30 @@ def cmd_collect(args):
     from bpmpipe.campaign.collect import collect_runs, write_dataset
     from bpmpipe.campaign.design import read_design
 
-    layout = CampaignLayout(args.campaign_dir)
-    design = read_design(layout.design)
-    paths = {run_id: layout.run(run_id) for run_id in design["run_id"]
-             if Path(layout.run(run_id)).exists()}
-    dataset = collect_runs(design, paths, campaign=layout.root.name,
+    design = read_design(args.design)
+    paths = {}
+    for path in args.runs:
+        run_id = Path(path).stem
+        if run_id in paths or run_id not in set(design["run_id"]):
+            raise InputError("--runs", path, "one run file per design run, named "
+                             "<run id>.nc (a run id of the design, once)")
+        paths[run_id] = path
+    dataset = collect_runs(design, paths, campaign=Path(args.out).absolute().parent.name,
                            strain_points=args.strain_points)
-    write_dataset(dataset, layout.dataset)
+    write_dataset(dataset, args.out)
     failed = int((dataset["status"] != "done").sum())
-    print(f"collect: {dataset.sizes['run']} runs ({failed} failed) -> {layout.dataset}",
+    print(f"collect: {dataset.sizes['run']} runs ({failed} failed) -> {args.out}",
           file=sys.stderr)
     return 0
 
 
-def _fits(args):
+def _fits(args, summary):
+    """The fits of ``--dataset``, and the layout that names ``--summary`` ``summary``."""
     from bpmpipe.campaign.collect import read_dataset
     from bpmpipe.campaign.fit import fit_campaign
 
-    layout = CampaignLayout(args.campaign_dir)
-    dataset = read_dataset(layout.dataset)
+    layout = CampaignLayout.containing(args.summary, summary)
+    dataset = read_dataset(args.dataset)
     fits = fit_campaign(dataset, transforms=dict(args.transform),
                         eliminate=not args.no_eliminate, p_to_remove=args.p_to_remove)
     return layout, fits
@@ -236,7 +290,7 @@ def cmd_fit(args):
     """Write the fit tables, model files, fit figures and ``fit/summary.json``."""
     from bpmpipe.campaign.fit import write_fit_outputs
 
-    layout, fits = _fits(args)
+    layout, fits = _fits(args, "fit_summary")
     summary = write_fit_outputs(fits, layout)
     for response, entry in summary.items():
         stats = entry["statistics"]
@@ -250,7 +304,7 @@ def cmd_sensitivity(args):
     """Write the sensitivity figures, effect tables and ``sensitivity/summary.json``."""
     from bpmpipe.campaign.fit import write_sensitivity_outputs
 
-    layout, fits = _fits(args)
+    layout, fits = _fits(args, "sensitivity_summary")
     summary = write_sensitivity_outputs(fits, layout)
     for response, entry in summary.items():
         if "seed_paper" in entry:
@@ -266,25 +320,27 @@ def cmd_optimize(args):
     """Write ``optimum.json`` and ``family.csv``."""
     from bpmpipe.campaign.optimize import optimize_campaign, write_optimum
 
-    layout = CampaignLayout(args.campaign_dir)
-    record = optimize_campaign(layout, targets=dict(args.target), weights=dict(args.weight),
-                               rule=args.rule, search=args.search, tolerance=args.tolerance,
-                               starts=args.starts, seed=args.seed, level=args.level)
-    write_optimum(record, layout.family, layout.optimum)
+    record = optimize_campaign(args.models, args.design, targets=dict(args.target),
+                               weights=dict(args.weight), rule=args.rule, search=args.search,
+                               tolerance=args.tolerance, starts=args.starts, seed=args.seed,
+                               level=args.level)
+    write_optimum(record, args.family, args.out)
     print(f"optimize: {record['message']}", file=sys.stderr)
     return 0
 
 
 def cmd_validate(args):
     """Write ``validation.json``."""
+    from bpmpipe.campaign.optimize import read_models
     from bpmpipe.campaign.validate import validation_summary
-    from bpmpipe.rsm import read_model
 
-    layout = CampaignLayout(args.campaign_dir)
-    runs = {seed: layout.validation_run(seed) for seed in args.seed}
-    models = {response: read_model(layout.model(response)) for response in RESPONSES}
-    summary = validation_summary(layout.optimum, runs, dict(args.tolerance), models)
-    write_text_atomic(layout.validation, json.dumps(summary, indent=2) + "\n")
+    if len(args.runs) != len(args.seeds) or len(set(args.seeds)) != len(args.seeds):
+        raise InputError("--runs", " ".join(args.runs),
+                         f"one run file per seed of --seeds ({len(args.seeds)} distinct)")
+    runs = dict(zip(args.seeds, args.runs, strict=True))
+    models = read_models(args.models)
+    summary = validation_summary(args.optimum, runs, dict(args.tolerance), models)
+    write_text_atomic(args.out, json.dumps(summary, indent=2) + "\n")
     if not summary["validated"]:
         print(f"validate: not validated: {summary['reason']}", file=sys.stderr)
     for response, entry in summary["responses"].items():
@@ -296,13 +352,27 @@ def cmd_validate(args):
 
 def cmd_report(args):
     """Write ``report.html``."""
-    from bpmpipe.campaign.report import write_report
+    from bpmpipe.campaign.report import report_input_files, write_report
 
-    layout = CampaignLayout(args.campaign_dir)
-    out = args.out or layout.report
-    write_report(args.campaign_dir, out)
-    print(f"report: {out}", file=sys.stderr)
+    layout = CampaignLayout.containing(args.out, "report")
+    expected = report_input_files(layout, args.seeds)
+    given = {str(Path(path)) for path in args.inputs}
+    if given != {str(Path(path)) for path in expected}:
+        missing = sorted(set(map(str, expected)) - given)
+        extra = sorted(given - set(map(str, expected)))
+        raise InputError("--inputs", f"missing {missing}, unexpected {extra}",
+                         "exactly the files the report reads (report_inputs)")
+    write_report(layout, args.seeds, args.out)
+    print(f"report: {args.out}", file=sys.stderr)
     return 0
+
+
+def cmd_run(args):
+    """Run the campaign's Snakemake under the folder's campaign lock."""
+    arguments = list(args.snakemake_args)
+    if arguments[:1] == ["--"]:
+        arguments = arguments[1:]
+    return launch.launch(arguments)
 
 
 def cmd_runs(args):

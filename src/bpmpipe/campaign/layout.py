@@ -21,6 +21,10 @@ from :class:`CampaignLayout`, so a file is named in one place only::
         validation.json            observed vs predicted at the optimum
         report.html                the self-contained report
         logs/                      one log per job
+
+Snakemake's own state (``.snakemake/``, beside the Snakefile) also holds the record of
+the campaign launcher, ``.snakemake/bpmpipe-campaign.lock`` (see
+:mod:`bpmpipe.campaign.launch`).
 """
 
 from dataclasses import dataclass
@@ -73,6 +77,27 @@ class CampaignLayout:
 
     def _path(self, *parts):
         return str(self.root.joinpath(*parts))
+
+    @classmethod
+    def containing(cls, path, attribute):
+        """The layout in which ``path`` is the file named by property ``attribute``.
+
+        A stage command given one of its outputs, e.g. ``fit/summary.json``, finds the
+        campaign folder of the outputs named beside it this way.
+
+        Raises
+        ------
+        InputError
+            If ``path`` does not end the way that file's name does.
+        """
+        from bpmpipe.errors import InputError
+
+        relative = Path(getattr(cls("."), attribute)).parts
+        path = Path(path)
+        if len(path.parts) < len(relative) or path.parts[-len(relative):] != relative:
+            raise InputError(attribute, str(path),
+                             f"a path ending in {Path(*relative)} (the campaign layout)")
+        return cls(path.parents[len(relative) - 1])
 
     @property
     def physics(self):

@@ -16,7 +16,7 @@ import pandas as pd
 from bpmpipe.campaign.design import axial_distance_of, read_design
 from bpmpipe.campaign.layout import RESPONSES
 from bpmpipe.data.atomic import atomic_path, write_text_atomic
-from bpmpipe.errors import FileInputError
+from bpmpipe.errors import FileInputError, InputError
 from bpmpipe.rsm import calibrate, read_model
 
 #: the search boxes: coded half-width 1 (factorial cube) or alpha (axial extremes)
@@ -26,14 +26,18 @@ SEARCH_BOXES = ("factorial", "axial")
 RESPONSE_UNITS = {"ucs": ("MPa", 1e-6), "young": ("GPa", 1e-9), "poisson": ("", 1.0)}
 
 
-def optimize_campaign(layout, *, targets, weights=None, rule="closest-to-centre",
-                      search="factorial", tolerance=1e-3, starts=32, seed=0, level=0.95):
+def optimize_campaign(model_paths, design_path, *, targets, weights=None,
+                      rule="closest-to-centre", search="factorial", tolerance=1e-3, starts=32,
+                      seed=0, level=0.95):
     """Calibrate: factor settings whose predicted responses hit the targets.
 
     Parameters
     ----------
-    layout : CampaignLayout
-        Reads ``models/<response>.json`` and ``design.csv``.
+    model_paths : Iterable[str]
+        The fitted surfaces (``models/<response>.json``), one per response of
+        :data:`RESPONSES`, in any order (each file names its response).
+    design_path : str
+        ``design.csv`` (its axial distance is the bound of the ``axial`` search box).
     targets : Mapping[str, float]
         Response name -> lab value (SI units).
     weights : Mapping[str, float], optional
@@ -46,12 +50,33 @@ def optimize_campaign(layout, *, targets, weights=None, rule="closest-to-centre"
     -------
     dict
         The content of ``optimum.json`` (see :func:`optimum_record`).
+
+    Raises
+    ------
+    InputError
+        If the model files are not one per response.
     """
-    models = {response: read_model(layout.model(response)) for response in RESPONSES}
-    coded_bound = 1.0 if search == "factorial" else axial_distance_of(read_design(layout.design))
+    models = read_models(model_paths)
+    coded_bound = 1.0 if search == "factorial" else axial_distance_of(read_design(design_path))
     result = calibrate(models, targets, weights=weights, coded_bound=coded_bound, rule=rule,
                        n_starts=starts, seed=seed, tolerance=tolerance, level=level)
     return optimum_record(result, targets=targets, weights=weights or {}, search=search)
+
+
+def read_models(model_paths):
+    """The response surfaces in ``model_paths`` by response, one per response of
+    :data:`RESPONSES` (:class:`InputError` otherwise)."""
+    model_paths, models = list(model_paths), {}
+    for path in model_paths:
+        model = read_model(path)
+        if model.response in models:
+            raise InputError("models", str(path), f"one file per response; {model.response} "
+                                                  "is given twice")
+        models[model.response] = model
+    if set(models) != set(RESPONSES):
+        raise InputError("models", ", ".join(map(str, model_paths)),
+                         "one model file per response: " + ", ".join(RESPONSES))
+    return {response: models[response] for response in RESPONSES}
 
 
 def optimum_record(result, *, targets, weights, search):

@@ -7,8 +7,11 @@ sensitivity (Pareto, main effects, interactions, contours), the calibration (pic
 predictions with intervals, family of solutions, or why the targets were not reachable),
 the validation, and provenance (configuration, versions, commits, hosts).
 
-Everything is read from the campaign folder (:class:`CampaignLayout`); the only figure
-drawn here is the stress-strain plot.
+The report reads exactly the files :func:`report_inputs` lists (the Snakefile declares
+them as the report rule's inputs, and ``bpmpipe report`` refuses any other list): the
+outputs of the stages, the validation runs and their specimens.  The run status comes
+from the campaign dataset and the validation runs, not from the run files.  The figures
+are the stages' own, except the stress-strain plot and the crack patterns drawn here.
 """
 
 import base64
@@ -34,15 +37,19 @@ from bpmpipe.campaign.layout import (
     CampaignLayout,
 )
 from bpmpipe.campaign.optimize import RESPONSE_UNITS, read_optimum
-from bpmpipe.campaign.tracking import run_table
+from bpmpipe.campaign.tracking import dataset_outcome, file_outcome, runs_frame
 from bpmpipe.data.atomic import write_text_atomic
 from bpmpipe.data.runfile import read_run
+from bpmpipe.errors import InputError
 from bpmpipe.params import SPECS
 from bpmpipe.specimen.io import load_specimen
 from bpmpipe.viz.crack_png import crack_figure
 
 #: colours of the point types in the curve plot
 POINT_COLOURS = {"factorial": "tab:blue", "axial": "tab:orange", "centre": "tab:green"}
+
+#: the fit tables shown per response
+REPORT_TABLES = ("anova", "coefficients")
 
 #: most members of the family of solutions listed
 FAMILY_ROWS = 15
@@ -71,17 +78,67 @@ figcaption { font-size: 0.85em; color: #555; }
 """
 
 
-def build_report(root):
-    """The report of the campaign in ``root`` as an HTML string."""
-    layout = CampaignLayout(root)
+def report_inputs(layout, seeds):
+    """Every file the report of ``layout`` reads, by name (the report rule's inputs).
+
+    Parameters
+    ----------
+    layout : CampaignLayout
+    seeds : Sequence[int]
+        The validation seeds (none when the targets were not reachable).
+
+    Returns
+    -------
+    dict
+        Name -> path, or list of paths.
+    """
+    return {
+        "record": layout.record,
+        "design": layout.design,
+        "dataset": layout.dataset,
+        "fit": layout.fit_summary,
+        "fit_tables": [layout.fit_table(response, table) for response in RESPONSES
+                       for table in REPORT_TABLES],
+        "fit_figures": [layout.fit_figure(response, figure) for response in RESPONSES
+                        for figure in FIT_FIGURES],
+        "sensitivity": layout.sensitivity_summary,
+        "sensitivity_figures": [layout.sensitivity_figure(response, figure)
+                                for response in RESPONSES for figure in SENSITIVITY_FIGURES],
+        "optimum": layout.optimum,
+        "family": layout.family,
+        "validation": layout.validation,
+        "validation_runs": [layout.validation_run(seed) for seed in seeds],
+        "specimens": [layout.specimen(seed) for seed in seeds],
+    }
+
+
+def report_input_files(layout, seeds):
+    """:func:`report_inputs` as one flat list of paths."""
+    files = []
+    for value in report_inputs(layout, seeds).values():
+        files += value if isinstance(value, list) else [value]
+    return files
+
+
+def build_report(layout, seeds):
+    """The report of the campaign of ``layout`` as an HTML string.
+
+    Reads the files of :func:`report_inputs` (``seeds``: the validation seeds) only.
+    """
+    if not isinstance(layout, CampaignLayout):
+        layout = CampaignLayout(layout)
+    seeds = [int(seed) for seed in seeds]
     design = read_design(layout.design)
     dataset = read_dataset(layout.dataset)
     fit_summary = json.loads(Path(layout.fit_summary).read_text())
     sensitivity = json.loads(Path(layout.sensitivity_summary).read_text())
     optimum = read_optimum(layout.optimum)
     validation = json.loads(Path(layout.validation).read_text())
-    record = Path(layout.record).read_text() if Path(layout.record).exists() else ""
-    runs = run_table(root)
+    if sorted(validation.get("seeds", [])) != sorted(seeds):
+        raise InputError("seeds", seeds, f"the seeds of {layout.validation} "
+                                         f"({validation.get('seeds', [])})")
+    record = Path(layout.record).read_text()
+    runs = _run_table(layout, design, dataset, seeds, optimum)
     name = dataset.attrs.get("campaign", layout.root.name)
 
     body = [f"<h1>Calibration campaign <code>{_e(name)}</code></h1>",
@@ -107,10 +164,19 @@ def build_report(root):
             "<body>\n" + "\n".join(body) + "\n</body></html>\n")
 
 
-def write_report(root, out):
-    """Build the report of ``root`` and write it to ``out`` atomically."""
-    write_text_atomic(out, build_report(root))
+def write_report(layout, seeds, out):
+    """Build the report (:func:`build_report`) and write it to ``out`` atomically."""
+    write_text_atomic(out, build_report(layout, seeds))
     return out
+
+
+def _run_table(layout, design, dataset, seeds, optimum):
+    """The run table of ``bpmpipe runs``, from the dataset and the validation runs."""
+    design_outcomes = {run_id: dataset_outcome(dataset.sel(run=run_id))
+                       for run_id in design["run_id"]}
+    pick = (optimum["pick"].get("natural") or {}) if optimum["reachable"] else {}
+    validation_outcomes = {seed: file_outcome(layout.validation_run(seed)) for seed in seeds}
+    return runs_frame(design, design_outcomes, seeds, pick, validation_outcomes)
 
 
 def _summary(optimum, validation, fit_summary, sensitivity):
@@ -297,8 +363,6 @@ def _crack_section(validation, layout):
     parts = []
     for seed in validation.get("seeds", []):
         path = Path(layout.validation_run(seed))
-        if not path.exists():
-            continue
         run = read_run(path)
         if "break_mode" not in run:
             continue

@@ -69,20 +69,43 @@ def run_table(root):
     if not Path(layout.root).is_dir():
         raise FileInputError("campaign", root, "no such folder")
     design = read_design(layout.design)
+    design_outcomes = {run_id: _outcome(layout.run(run_id), layout.failure(run_id))
+                       for run_id in design["run_id"]}
+    seeds, pick = validation_plan(layout, design)
+    validation_outcomes = {seed: _outcome(layout.validation_run(seed),
+                                          layout.validation_failure(seed)) for seed in seeds}
+    return runs_frame(design, design_outcomes, seeds, pick, validation_outcomes)
+
+
+def runs_frame(design, design_outcomes, seeds, pick, validation_outcomes):
+    """The table of :func:`run_table` from the outcome of each run.
+
+    Parameters
+    ----------
+    design : pandas.DataFrame
+        The design table.
+    design_outcomes : Mapping[str, dict]
+        Run id -> outcome (:func:`file_outcome` or :func:`dataset_outcome`).
+    seeds : Sequence[int]
+        Validation seeds.
+    pick : Mapping[str, float]
+        Factor settings of the validation runs ({} before the optimum exists).
+    validation_outcomes : Mapping[int, dict]
+        Seed -> outcome.
+    """
     factors = factor_names(design)
     rows = []
     for _, row in design.iterrows():
         entry = {"run": row["run_id"], "kind": "design", "point_type": row["point_type"],
                  "seed": int(row["seed"])}
         entry |= {name: float(row[name]) for name in factors}
-        entry |= _outcome(layout.run(row["run_id"]), layout.failure(row["run_id"]))
+        entry |= design_outcomes[row["run_id"]]
         rows.append(entry)
-    seeds, pick = validation_plan(layout, design)
     for seed in seeds:
         entry = {"run": f"s{seed}", "kind": "validation", "point_type": "optimum",
                  "seed": seed}
         entry |= pick
-        entry |= _outcome(layout.validation_run(seed), layout.validation_failure(seed))
+        entry |= validation_outcomes[seed]
         rows.append(entry)
     columns = ["run", "kind", "point_type", "seed", *factors, "status", "retry",
                *RESPONSE_COLUMNS, "reason"]
@@ -110,20 +133,9 @@ def validation_plan(layout, design):
 
 def _outcome(run_path, failure_path):
     """Status, responses and reason of one run from its files."""
-    outcome = {"status": "remaining", "retry": False, "reason": ""}
-    outcome |= {column: math.nan for column in RESPONSE_COLUMNS}
     if Path(run_path).exists():
-        ds = read_run(run_path)
-        if ds.attrs.get("status", STATUS_DONE) == STATUS_DONE:
-            outcome["status"] = "done"
-            for column, (variable, scale) in RESPONSE_COLUMNS.items():
-                if variable in ds:
-                    outcome[column] = float(ds[variable]) * scale
-        else:
-            outcome["status"] = "failed"
-            outcome["reason"] = (f"simulation failed (exit {ds.attrs.get('exit_code')}): "
-                                 f"{ds.attrs.get('failure_message', '')}")
-        return outcome
+        return file_outcome(run_path)
+    outcome = _no_outcome()
     error = read_error(failure_path)
     if error is not None:
         outcome["status"] = "failed"
@@ -132,6 +144,46 @@ def _outcome(run_path, failure_path):
                              f"{error.get('attempts', 1)}; retried on rerun): "
                              f"{error.get('message', '')}")
     return outcome
+
+
+def _no_outcome():
+    outcome = {"status": "remaining", "retry": False, "reason": ""}
+    return outcome | {column: math.nan for column in RESPONSE_COLUMNS}
+
+
+def file_outcome(run_path):
+    """Status, responses and reason of a run from its run file (which must exist)."""
+    outcome = _no_outcome()
+    ds = read_run(run_path)
+    if ds.attrs.get("status", STATUS_DONE) == STATUS_DONE:
+        outcome["status"] = "done"
+        for column, (variable, scale) in RESPONSE_COLUMNS.items():
+            if variable in ds:
+                outcome[column] = float(ds[variable]) * scale
+    else:
+        outcome["status"] = "failed"
+        outcome["reason"] = _failure_reason(ds.attrs.get("exit_code"),
+                                            ds.attrs.get("failure_message", ""))
+    return outcome
+
+
+def dataset_outcome(run):
+    """Status, responses and reason of a design run from its entry in the dataset."""
+    outcome = _no_outcome()
+    if str(run["status"].item()) == STATUS_DONE:
+        outcome["status"] = "done"
+        for column, (variable, scale) in RESPONSE_COLUMNS.items():
+            if variable in run:
+                outcome[column] = float(run[variable]) * scale
+    else:
+        outcome["status"] = "failed"
+        outcome["reason"] = _failure_reason(int(run["exit_code"].item()),
+                                            str(run["failure_message"].item()))
+    return outcome
+
+
+def _failure_reason(exit_code, message):
+    return f"simulation failed (exit {exit_code}): {message}"
 
 
 def campaign_status(root):
