@@ -2,7 +2,9 @@
 
 10,000 spheres from a packing file, every pair with centre distance < R_A + R_B bonded,
 two layers of balls at the ends driven towards each other, a fixed time step, and the
-throughput of the bonded steady state.
+throughput of the bonded steady state.  Without a packing file the seeded packing of
+:mod:`bpmpipe.bench_packing` is used (made once and kept under ``results/bench/``), so
+the benchmark runs from the repository alone.
 """
 
 import math
@@ -31,15 +33,16 @@ BENCH = {
 
 
 def read_packing(path):
-    """Centres and radii from an ``x y z r`` text file (``#`` comments)."""
+    """Centres and radii from an ``x y z r`` text file (``#`` comments).  Errors name
+    the parameter ``packing`` and the file."""
     try:
         data = np.loadtxt(path, comments="#", ndmin=2)
     except OSError as exc:
-        raise FileInputError("--packing", path, exc.strerror or str(exc)) from None
+        raise FileInputError("packing", path, exc.strerror or str(exc)) from None
     except ValueError as exc:
-        raise FileInputError("--packing", path, f"not 'x y z r' columns ({exc})") from None
+        raise FileInputError("packing", path, f"not 'x y z r' columns ({exc})") from None
     if data.shape[1] != 4 or len(data) < 2:
-        raise FileInputError("--packing", path, "need at least two rows of 'x y z r'")
+        raise FileInputError("packing", path, "need at least two rows of 'x y z r'")
     return data[:, :3], data[:, 3]
 
 
@@ -92,9 +95,24 @@ def tile(pos, radius, counts):
             np.tile(radius, len(shifts)))
 
 
+def _generated_packing(cached_packing, domain):
+    """The cached generated packing; under MPI rank 0 makes it, the others wait."""
+    if domain is None:
+        return cached_packing()
+    if domain.rank == 0:
+        path = cached_packing()
+    domain.max(0)  # a collective: every rank passes once the file exists
+    return cached_packing() if domain.rank else path
+
+
 def run_bench(path, steps, domain=None, tiles=(1, 1, 1)):
     """Time ``steps`` steps after the warm-up; returns the figures as a dict (the same on
-    every rank; times are the slowest rank's)."""
+    every rank; times are the slowest rank's).  ``path`` None: the generated packing
+    (:func:`bpmpipe.bench_packing.cached_packing`, made on first use)."""
+    if path is None:
+        from bpmpipe.bench_packing import cached_packing
+
+        path = _generated_packing(cached_packing, domain)
     pos, radius = tile(*read_packing(path), tiles)
     n = len(radius)
     model = bench_model(pos, radius, domain)
@@ -109,6 +127,7 @@ def run_bench(path, steps, domain=None, tiles=(1, 1, 1)):
     wall = sync(wall)
     nb = total(int(np.count_nonzero(model.bonds.i < model.n_owned)))
     figures = {
+        "packing": str(path),
         "particles": n,
         "bonds": nb,
         "ranks": domain.size if domain is not None else 1,
