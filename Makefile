@@ -18,13 +18,17 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test,mpi]'
 	touch $(STAMP)
 
+# Snakemake under the campaign lock (docs/campaign.md): a second campaign started in this
+# folder is refused; after a kill the same command resumes, with no `snakemake --unlock`
+CAMPAIGN_RUN := $(BIN)/python -m bpmpipe.campaign run
+
 # the default calibration campaign (profiles/default): results/lac_du_bonnet/report.html
 run: setup
-	$(BIN)/snakemake
+	$(CAMPAIGN_RUN)
 
 # the tiny campaign of the CI profile, the whole DAG in a few minutes
 run-ci: setup
-	$(BIN)/snakemake --workflow-profile profiles/ci
+	$(CAMPAIGN_RUN) --workflow-profile profiles/ci
 
 # one default virtual UCS test, with its plot
 run-ucs: setup
@@ -45,8 +49,7 @@ lint: setup
 	$(BIN)/ruff check src tests
 
 bench: setup
-	$(BIN)/python -m bpmpipe.bench_packing results/bench/packing_10k.txt
-	$(BIN)/bpmpipe bench --packing results/bench/packing_10k.txt --steps 2000 --json
+	$(BIN)/bpmpipe bench --packing ../shared/bench/packing_10k.txt --steps 2000 --json
 
 clean:
 	rm -rf $(VENV) .numba_cache .pytest_cache

@@ -8,12 +8,13 @@
 #   4. finds the factor settings whose predicted UCS and E hit the lab `targets`,
 #   5. validates them by fresh UCS tests on new specimens, and writes a report.
 #
-# Run it:            make run          (or: .venv/bin/snakemake; profiles/default is used)
-# Small CI version:  make run-ci       (or: .venv/bin/snakemake --workflow-profile profiles/ci)
+# Run it:            make run          (= .venv/bin/python -m bpmpipe.campaign run)
+# Small CI version:  make run-ci       (the same with --workflow-profile profiles/ci)
 # Progress:          .venv/bin/bpmpipe status results/<campaign>
 #                    .venv/bin/bpmpipe runs   results/<campaign>
-# Resume after Ctrl-C, a kill or a failed run: run the same command again; finished runs
-# are kept, only unfinished ones are redone.
+# Resume after Ctrl-C, a kill (even SIGKILL) or a failed run: run the same command
+# again; finished runs are kept, only unfinished ones are redone.  A second campaign
+# started in this folder while one runs is refused (docs/campaign.md).
 #
 # Units are SI (Pa, m, kg/m^3, s) except angles, in degrees.
 #
@@ -139,8 +140,9 @@ validation:
 
 # -------------------------------------------------------------------------------------
 # How each virtual test runs.  ranks > 1 runs each test under `mpi_launcher -n ranks`
-# (also inside a SLURM allocation).  Locally, also pass `--resources tasks=<cores>` so
-# Snakemake does not start more ranks than cores.
+# (also inside a SLURM allocation).  Locally each test holds `ranks` cores (threads), so
+# at most cores // ranks tests run at once: never more ranks than cores; ranks above
+# the cores Snakemake may use is an error.
 # -------------------------------------------------------------------------------------
 run:
   ranks: 1

@@ -1,5 +1,5 @@
 # CI profile: the whole campaign DAG in a few minutes on 2 cores.
-#   .venv/bin/snakemake --workflow-profile profiles/ci      (make run-ci)
+#   make run-ci  (= .venv/bin/python -m bpmpipe.campaign run --workflow-profile profiles/ci)
 # Use it as the workflow profile (--workflow-profile, not --profile): otherwise
 # profiles/default is loaded as the workflow profile too and its keys override these.
 #
@@ -10,6 +10,5 @@ cores: 2
 configfile: [config/ci.yaml]
 rerun-incomplete: true
 keep-going: true
-nolock: true          # resume after SIGKILL with the same command (see profiles/default)
 printshellcmds: true
 show-failed-logs: true

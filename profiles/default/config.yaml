@@ -1,20 +1,21 @@
-# Default profile: used by a plain `snakemake` in this folder (a top-level Snakefile
-# finds profiles/default beside it).  Local execution on every core.
+# Default profile: used by `make run` and a plain `snakemake` in this folder (a
+# top-level Snakefile finds profiles/default beside it).  Local execution on every core.
 #
 # Resume: run the same command again after Ctrl-C, a kill or a failed run.
 #   rerun-incomplete  redo jobs whose outputs an interruption left incomplete;
 #   keep-going        when one run fails, finish the independent ones.
-#   nolock            no directory lock: after a SIGKILL (or a power loss) Snakemake's
-#                     lock would stay behind and the same command would refuse to start
-#                     until `snakemake --unlock`.  Every output is written atomically and
-#                     the runs are deterministic, so the lock only guards against two
-#                     campaigns started at once in this folder: don't do that.
 #
-# With run.ranks > 1 in the config, also cap the MPI ranks running at once at the core
-# count, e.g. `snakemake --resources tasks=$(nproc)`.
+# Snakemake's directory lock is kept: a second campaign started in this folder while one
+# runs is refused.  Start campaigns with `make run` (= `.venv/bin/python -m
+# bpmpipe.campaign run`, which passes its arguments on to Snakemake): after a SIGKILL or
+# a power loss it removes the killed campaign's stale Snakemake lock itself, so the same
+# command resumes; a plain `snakemake` would need `snakemake --unlock` first.  See
+# docs/campaign.md.
+#
+# MPI: with run.ranks > 1 each simulation job takes `threads: ranks` cores, so Snakemake
+# runs at most cores // ranks simulations at once (jobs x ranks <= cores).
 cores: all
 rerun-incomplete: true
 keep-going: true
-nolock: true
 printshellcmds: true
 show-failed-logs: true
