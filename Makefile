@@ -49,7 +49,8 @@ lint: setup
 	$(BIN)/ruff check src tests
 
 bench: setup
-	$(BIN)/bpmpipe bench --packing ../shared/bench/packing_10k.txt --steps 2000 --json
+	$(BIN)/python -m bpmpipe.bench_packing results/bench/packing_10k.txt
+	$(BIN)/bpmpipe bench --packing results/bench/packing_10k.txt --steps 2000 --json
 
 clean:
 	rm -rf $(VENV) .numba_cache .pytest_cache
