@@ -57,7 +57,8 @@ def run_virtual_test(args, test, shape, runner, *, extra=(), decomposed=False,
         Default ``specimen.shape``.
     runner : callable
         ``runner(specimen, params, progress, observer=..., [domain=...],
-        [restart=..., resume=...])`` returning a :class:`bpmpipe.lab.ucs.TestResult`.
+        [restart=..., resume=...])`` returning a ``TestResult`` (curves, responses,
+        model).
     extra : sequence of (str, object)
         Parameter overrides after ``--set`` (from the command's own options).
     decomposed : bool
@@ -96,7 +97,7 @@ def run_virtual_test(args, test, shape, runner, *, extra=(), decomposed=False,
     if restartable:
         if args.restart and not p["test.restart_every"]:
             p["test.restart_every"] = DEFAULT_RESTART_EVERY
-        restart_args = {"restart": args.restart, "resume": None}
+        restart_args["restart"] = args.restart
     if resume_file:
         from bpmpipe.lab.restart import load_restart
 
