@@ -16,7 +16,7 @@ from bpmpipe.dem.bonds import BondedPairs
 from bpmpipe.dem.model import Laws, Model
 from bpmpipe.dem.neighbour import pairs_within_gap
 from bpmpipe.dem.state import Particles
-from bpmpipe.dem.walls import PlanarWalls, cylinder_wall_pass
+from bpmpipe.dem.walls import PlanarWalls, cylinder_wall_contacts
 
 
 def warm_kernels():
@@ -37,6 +37,6 @@ def warm_kernels():
     model = Model(p, bonds, laws, walls=walls)
     model.step(3)
     model.rebuild()  # carries contact history from the previous list
-    cylinder_wall_pass(0.0, 0.0, 3 * r, p.pos, p.radius, p.force, 1e9)
+    cylinder_wall_contacts(0.0, 0.0, 3 * r, p.pos, p.radius, p.force, 1e9)
     _cloud(np.random.default_rng(0), np.full(4, r), 5 * r, 5 * r)
     return time.perf_counter() - start

@@ -17,16 +17,12 @@ from lab_cli import run_cli
 from bpmpipe import params
 from bpmpipe.data.runfile import read_run
 from bpmpipe.dem.contact_law import wall_normal_stiffness
-from bpmpipe.dem.servo_wall import (
-    ServoCylinder,
-    cylinder_wall_contacts,
-    fit_timestep,
-    servo_speed,
-)
+from bpmpipe.dem.servo_wall import ServoCylinder, servo_speed
+from bpmpipe.dem.walls import cylinder_wall_contacts
 from bpmpipe.errors import InputError
 from bpmpipe.lab.envelope import fit_envelope
-from bpmpipe.lab.triaxial import run_triaxial
-from bpmpipe.lab.ucs import build_model
+from bpmpipe.lab.harness import build_model
+from bpmpipe.lab.triaxial import fit_timestep, run_triaxial
 from bpmpipe.specimen.genesis import Specimen, make_specimen
 from bpmpipe.specimen.io import save_specimen
 
@@ -68,10 +64,11 @@ def test_the_time_step_covers_the_cylinder_contacts(cylinder):
         (np.hypot(cylinder.position[:, 0], cylinder.position[:, 1]) + cylinder.radius).max()),
         target=1e6, gain=0.8, max_speed=0.0)
     before = model.dt
-    fit_timestep(model, [wall], p["test.timestep_safety"])
+    model.add_boundary(wall)
+    fit_timestep(model, p["test.timestep_safety"])
     assert model.dt < before
     with pytest.raises(InputError, match="test.timestep"):
-        fit_timestep(model, [wall], 0.8, fixed=model.critical_dt)
+        fit_timestep(model, 0.8, fixed=model.critical_dt)
 
 
 def test_a_disc_is_refused():

@@ -14,7 +14,8 @@ import numpy as np
 from mpi4py import MPI
 
 from bpmpipe import params
-from bpmpipe.lab.ucs import build_model, run_ucs
+from bpmpipe.lab.harness import build_model
+from bpmpipe.lab.ucs import run_ucs
 from bpmpipe.parallel.domain import MpiDomain
 from bpmpipe.specimen.io import load_specimen
 

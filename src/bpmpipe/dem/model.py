@@ -2,12 +2,15 @@
 
 The model owns plain arrays (particles, bonded pairs, the contact list, walls) and
 calls the numba kernels in a fixed order each step:
-ghosts -> clear -> bonded pairs -> contacts -> walls -> integrate -> move walls ->
-bookkeeping.  Nothing here is hidden global state: every kernel gets what it reads and
-writes.  A *domain* object (passed in; :class:`SerialDomain` by default, or
-:class:`bpmpipe.parallel.domain.MpiDomain`) owns all communication: which particles
-are owned, ghost refresh, redistribution at rebuilds and global reductions.  The first
-``n_owned`` particles are owned, the rest are ghosts.
+ghosts -> clear -> bonded pairs -> contacts -> walls -> boundaries' forces -> integrate
+-> move walls -> boundaries' after-integrate -> bookkeeping.  Nothing here is hidden
+global state: every kernel gets what it reads and writes.  Whatever acts each step
+besides the pair laws and the planar walls (the genesis vessel, a servo-controlled
+wall) is a *boundary* (:mod:`bpmpipe.dem.hooks`) in the model's ordered list; this loop
+is the only time loop of the package.  A *domain* object (passed in;
+:class:`SerialDomain` by default, or :class:`bpmpipe.parallel.domain.MpiDomain`) owns
+all communication: which particles are owned, ghost refresh, redistribution at rebuilds
+and global reductions.  The first ``n_owned`` particles are owned, the rest are ghosts.
 
 Why a run on N ranks gives the serial bits: every pair is stored with gid[a] < gid[b]
 and every pair list is sorted by the pair's gid key, so each owned particle receives
@@ -147,18 +150,25 @@ class Model:
         distributes it.
     history : ContactList, optional
         Contact shear history to start from (a restart), matched by gid key.
+    boundaries : list of Boundary, optional
+        Per-step actions besides the pair laws and planar walls, in the order they act
+        (see :mod:`bpmpipe.dem.hooks`; more can be added with :meth:`add_boundary`).
     """
 
     def __init__(self, particles: Particles, bonds: BondedPairs, laws: Laws, walls=None,
-                 dt=None, safety=0.8, domain=None, history=None):
+                 dt=None, safety=0.8, domain=None, history=None, boundaries=()):
         self.domain = domain if domain is not None else SerialDomain()
         self.particles = particles
         self.bonds = bonds
         self.laws = laws
         self.walls = walls if walls is not None else PlanarWalls.none(particles.count)
+        self.boundaries = list(boundaries)
         self.n_owned = particles.count
-        r_min = float(particles.radius.min()) if particles.count else math.inf
-        self.skin = SKIN_FRACTION * self.domain.min(r_min)
+        r_min = self.domain.min(float(particles.radius.min()) if particles.count
+                                else math.inf)
+        self.skin = SKIN_FRACTION * r_min
+        #: blow-up guard: the most a particle surface may travel in one step (m)
+        self.travel_limit = MAX_STEP_TRAVEL_FRACTION * r_min
         self.contacts = history if history is not None else ContactList.empty()
         self.rebuilds = 0
         self.rebuild()
@@ -172,6 +182,16 @@ class Model:
         self.breaks = BreakLog.empty()
         self._broken_pairs = np.zeros(MAX_BREAKS_PER_STEP, dtype=np.int64)
         self._broken_modes = np.zeros(MAX_BREAKS_PER_STEP, dtype=np.int8)
+
+    # --- boundaries --------------------------------------------------------------------
+    def add_boundary(self, boundary):
+        """Append ``boundary`` to the per-step actions (it acts after those already
+        listed)."""
+        self.boundaries.append(boundary)
+
+    def remove_boundary(self, boundary):
+        """Stop ``boundary`` acting."""
+        self.boundaries.remove(boundary)
 
     # --- bookkeeping -------------------------------------------------------------------
     def rebuild(self):
@@ -204,9 +224,16 @@ class Model:
             self.bonds = b.subset(~drop)
 
     def estimate_critical_timestep(self):
-        """Critical time step (s) of the current configuration."""
+        """Critical time step (s) of the current configuration: every bonded pair,
+        listed contact, planar-wall candidate and the particles each boundary may touch
+        (:meth:`bpmpipe.dem.hooks.Boundary.timestep_contacts`)."""
         p, b, c, law = self.particles, self.bonds, self.contacts, self.laws
-        cand = self.walls.candidates if self.walls.count else np.zeros((0, p.count), np.uint8)
+        rows = [self.walls.candidates] if self.walls.count else []
+        for boundary in self.boundaries:
+            touching = boundary.timestep_contacts(self)
+            if touching is not None:
+                rows.append(touching[None, :])
+        cand = np.vstack(rows) if rows else np.zeros((0, p.count), np.uint8)
         return self.domain.min(critical_timestep(
             p.radius, p.mass, p.inertia, b.i, b.j, b.state, c.i, c.j, cand,
             law.contact_modulus, law.contact_ratio, law.bond_modulus, law.bond_ratio,
@@ -234,8 +261,8 @@ class Model:
 
     # --- stepping ----------------------------------------------------------------------
     def compute_forces(self):
-        """Forces and moments of every pair and wall at the current state; returns the
-        number of bonds that broke."""
+        """Forces and moments of every pair, wall and boundary at the current state;
+        returns the number of bonds that broke."""
         p, b, c, w, law, dt = (self.particles, self.bonds, self.contacts, self.walls,
                                self.laws, self.dt)
         clear(p.force, p.torque)
@@ -252,13 +279,15 @@ class Model:
                               w.normal_force, w.candidates, p.pos, p.vel, p.angvel,
                               p.radius, p.force, p.torque, dt, law.contact_modulus,
                               law.contact_ratio)
+        for boundary in self.boundaries:
+            boundary.forces(self)
         return nbroken
 
     def step(self, n=1):
         """Advance ``n`` time steps."""
         w, domain = self.walls, self.domain
         wall_speed = float(np.sqrt((w.velocity**2).sum(axis=1)).max()) if w.count else 0.0
-        limit = MAX_STEP_TRAVEL_FRACTION * self.skin / SKIN_FRACTION
+        limit = self.travel_limit
         for _ in range(n):
             p = self.particles  # a rebuild under MPI replaces the particle arrays
             domain.update_ghosts(self)
@@ -273,6 +302,7 @@ class Model:
                                         self.laws.damping))
             if w.count:
                 w.point += w.velocity * self.dt
+            boundary_travel = [boundary.after_integrate(self) for boundary in self.boundaries]
             self.step_count += 1
             self.time += self.dt
             travel = math.sqrt(vmax2) * self.dt
@@ -283,6 +313,8 @@ class Model:
                     f"radius); the time step {self.dt:.3g} s is above critical or the "
                     "loading is far too fast")
             self._travel += travel + wall_speed * self.dt
+            for extra in boundary_travel:
+                self._travel += extra
             if self._travel > 0.5 * self.skin:
                 self.rebuild()
 

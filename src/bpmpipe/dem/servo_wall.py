@@ -11,9 +11,11 @@ bulge or a shear band cannot push the lateral surface out locally, which stiffen
 post-peak response at high confinement a little.  Being frictionless, it passes no
 shear, as a rubber jacket.
 
-The wall acts through :class:`WallHook`, which adds its contact pass to every force
-evaluation of a :class:`~bpmpipe.dem.model.Model`; the model's own step loop does the
-rest.  Serial models only: the wall force sums are not reduced over MPI ranks.
+The wall is a boundary of the model (:mod:`bpmpipe.dem.hooks`): each step, after the
+pair laws, it pushes the balls it touches, measures its radial stress and moves by the
+servo law; the model's own step loop does the rest.  So is :class:`PlatenServo`, which
+servoes the two planar platens during consolidation.  Serial models only: the wall
+force sums are not reduced over MPI ranks.
 """
 
 import math
@@ -23,38 +25,8 @@ import numpy as np
 from numba import njit
 
 from bpmpipe.dem.contact_law import wall_normal_stiffness
-from bpmpipe.dem.timestep import critical_timestep
-from bpmpipe.errors import InputError
-
-
-# F_n = k_n * overlap, k_n = E* pi R for a ball on a wall (DESIGN §3, r = L = R); a ball
-# at distance rho from the axis overlaps a cylinder of radius R_w that holds it inside by
-# rho + R - R_w.
-@njit(cache=True)
-def cylinder_wall_contacts(centre_x, centre_y, wall_radius, pos, radius, force,
-                           contact_modulus):
-    """Frictionless contact of every ball with the inside of a cylindrical wall.
-
-    Pushes each overlapping ball towards the axis.  Returns the total radial force on
-    the wall (N, outward positive) and the summed normal stiffness of its contacts
-    (N/m), which the servo needs for its gain.
-    """
-    total = 0.0
-    stiffness = 0.0
-    for p in range(pos.shape[0]):
-        dx = pos[p, 0] - centre_x
-        dy = pos[p, 1] - centre_y
-        rho = math.sqrt(dx * dx + dy * dy)
-        overlap = rho + radius[p] - wall_radius
-        if overlap <= 0.0 or rho == 0.0:
-            continue
-        kn = wall_normal_stiffness(contact_modulus, radius[p])
-        fn = kn * overlap
-        force[p, 0] -= fn * dx / rho
-        force[p, 1] -= fn * dy / rho
-        total += fn
-        stiffness += kn
-    return total, stiffness
+from bpmpipe.dem.hooks import Boundary
+from bpmpipe.dem.walls import cylinder_wall_contacts
 
 
 @njit(cache=True)
@@ -91,7 +63,7 @@ INTEGRAL_STEPS = 100
 
 
 @dataclass
-class ServoCylinder:
+class ServoCylinder(Boundary):
     """A frictionless cylindrical wall round the specimen, about the vertical axis
     through ``centre``, servo-controlled to the radial stress ``target`` over the height
     between the model's two planar walls (the platens).
@@ -127,8 +99,10 @@ class ServoCylinder:
         rho = np.hypot(pos[:, 0] - self.centre[0], pos[:, 1] - self.centre[1])
         return (rho + radius > self.radius - skin).astype(np.uint8)
 
-    def apply(self, model):
-        """Contact forces on the balls, then the servo update and one step of motion.
+    def forces(self, model):
+        """Contact forces on the balls, then the servo update and one step of motion
+        (the radius moves here, where the stress it answers is measured, so the platen
+        servo acting after it in the same step sees the new cross-section).
 
         The speed is PFC's proportional servo (:func:`servo_speed`) plus an integral
         term that accumulates it over :data:`INTEGRAL_STEPS` steps (a PI controller,
@@ -153,61 +127,38 @@ class ServoCylinder:
         self.speed = max(-self.max_speed, min(self.max_speed, proportional + self.integral))
         self.radius += self.speed * model.dt
 
+    def timestep_contacts(self, model):
+        """Every ball within two largest radii of the wall: it may touch the wall with
+        the stiffness of a platen contact before the next estimate."""
+        p = model.particles
+        return self.touching(p.pos, p.radius, 2.0 * float(p.radius.max()))
 
-def critical_timestep_with(model, walls):
-    """Critical time step (s) of ``model`` counting each of ``walls`` (with a
-    ``touching`` method) as one more wall touching every ball near it (a ball-wall
-    stiffness is the same as a platen's)."""
-    p, b, c, law = model.particles, model.bonds, model.contacts, model.laws
-    skin = 2.0 * float(p.radius.max())
-    rows = [wall.touching(p.pos, p.radius, skin)[None, :] for wall in walls]
-    if model.walls.count:
-        rows.insert(0, model.walls.candidates)
-    return critical_timestep(p.radius, p.mass, p.inertia, b.i, b.j, b.state, c.i, c.j,
-                             np.vstack(rows), law.contact_modulus, law.contact_ratio,
-                             law.bond_modulus, law.bond_ratio, law.radius_multiplier,
-                             model.n_owned)
+    def state(self):
+        return {"centre": self.centre, "radius": self.radius, "target": self.target,
+                "gain": self.gain, "max_speed": self.max_speed, "speed": self.speed,
+                "force": self.force, "stiffness": self.stiffness,
+                "integral": self.integral}
 
 
-def fit_timestep(model, walls, safety, fixed=None):
-    """Lower ``model.dt`` to ``safety`` times the critical step with ``walls`` in place,
-    or check a ``fixed`` time step (the ``test.timestep`` parameter) against it."""
-    critical = critical_timestep_with(model, walls)
-    if fixed is None:
-        model.dt = min(model.dt, safety * critical)
-    elif fixed > critical:
-        raise InputError("test.timestep", fixed,
-                         f"must be <= the critical time step {critical:.4g} s with the "
-                         "cylindrical walls in place")
+class PlatenServo(Boundary):
+    """Servo on both planar platens towards the same axial stress ``target`` over the
+    cross-section of ``cylinder`` (isotropic consolidation); it sets the platens'
+    velocities, which the model's step then applies."""
 
+    def __init__(self, cylinder, target, gain, max_speed):
+        self.cylinder = cylinder
+        self.target = target
+        self.gain = gain
+        self.max_speed = max_speed
+        self.stiffness = np.zeros(2)
 
-class WallHook:
-    """Cylindrical walls inside a model's time loop.
-
-    :meth:`install` makes every force evaluation of the model (its own pairs and planar
-    walls, :meth:`Model.compute_forces`) also call ``wall.apply(model)`` for each of
-    ``walls`` and then ``control(model)`` if set (e.g. a servo on the platens).
-    Everything else stays :meth:`Model.step`'s: integration, planar-wall motion, break
-    records, the blow-up guard, the neighbour-list trigger.  The walls need no
-    candidate list (they visit every ball), so their motion does not enter the
-    neighbour-list travel.
-    """
-
-    def __init__(self, model, walls, control=None):
-        self.model = model
-        self.walls = list(walls)
-        self.control = control
-        self._model_forces = model.compute_forces
-
-    def install(self):
-        """Route the model's force evaluation through :meth:`compute_forces`."""
-        self.model.compute_forces = self.compute_forces
-
-    def compute_forces(self):
-        """The model's forces plus the walls'; returns the bonds broken this step."""
-        nbroken = self._model_forces()
-        for wall in self.walls:
-            wall.apply(self.model)
-        if self.control is not None:
-            self.control(self.model)
-        return nbroken
+    def forces(self, model):
+        w, p = model.walls, model.particles
+        planar_wall_stiffness(w.point, w.normal, w.candidates, p.pos, p.radius,
+                              model.laws.contact_modulus, self.stiffness)
+        area = math.pi * self.cylinder.radius**2
+        for k in range(2):
+            stress = float(w.force[k] @ w.normal[k]) / area
+            speed = servo_speed(stress, self.target, area, self.stiffness[k], model.dt,
+                                self.gain, self.max_speed)
+            w.velocity[k] = -speed * w.normal[k]

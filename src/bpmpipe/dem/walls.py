@@ -1,11 +1,13 @@
-"""Rigid walls: planar platens (linear contact model, own friction) and the
-frictionless cylindrical vessel used in genesis.
+"""Rigid walls: planar platens (linear contact model, own friction) and the contact of
+balls with a frictionless cylinder (the genesis vessel and the triaxial confining wall,
+both driven as boundaries, :mod:`bpmpipe.dem.hooks`).
 
 A planar wall is a point and an inward unit normal; it moves at a prescribed velocity.
 Each wall keeps the shear history of every particle touching it and sums the force it
 exerts, from which the platen stress is measured.
 """
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -139,20 +141,32 @@ def planar_walls_pass(point, normal, velocity, friction, shear, wall_force, norm
         wall_force[w, 2] = sum_z
 
 
+# F_n = k_n * overlap, k_n = E* pi R for a ball on a wall (docs/design.md §3, r = L = R);
+# a ball at distance rho from the axis overlaps a cylinder of radius R_w that holds it
+# inside by rho + R - R_w.
 @njit(cache=True)
-def cylinder_wall_pass(centre_x, centre_y, wall_radius, pos, radius, force, contact_modulus):
-    """Frictionless cylindrical vessel about a vertical axis (genesis).  Returns the
-    total radial force on the wall (N, outward positive)."""
+def cylinder_wall_contacts(centre_x, centre_y, wall_radius, pos, radius, force,
+                           contact_modulus):
+    """Frictionless contact of every ball with the inside of a cylindrical wall about a
+    vertical axis (the genesis vessel, the triaxial test's confining wall).
+
+    Pushes each overlapping ball towards the axis.  Returns the total radial force on
+    the wall (N, outward positive) and the summed normal stiffness of its contacts
+    (N/m), which a servo needs for its gain.
+    """
     total = 0.0
+    stiffness = 0.0
     for p in range(pos.shape[0]):
         dx = pos[p, 0] - centre_x
         dy = pos[p, 1] - centre_y
-        rho = np.sqrt(dx * dx + dy * dy)
+        rho = math.sqrt(dx * dx + dy * dy)
         overlap = rho + radius[p] - wall_radius
         if overlap <= 0.0 or rho == 0.0:
             continue
-        fn = wall_normal_stiffness(contact_modulus, radius[p]) * overlap
+        kn = wall_normal_stiffness(contact_modulus, radius[p])
+        fn = kn * overlap
         force[p, 0] -= fn * dx / rho
         force[p, 1] -= fn * dy / rho
         total += fn
-    return total
+        stiffness += kn
+    return total, stiffness

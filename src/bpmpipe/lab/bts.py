@@ -44,8 +44,8 @@ import numpy as np
 from bpmpipe.dem.constants import BREAK_TENSION
 from bpmpipe.errors import InputError
 from bpmpipe.lab.curves import rows_to_curves
-from bpmpipe.lab.stopping import PeakWatch
-from bpmpipe.lab.ucs import TestResult, build_model, run_record
+from bpmpipe.lab.driver import Checkpoint, run_loading
+from bpmpipe.lab.harness import TestResult, build_model, run_record
 
 #: breaks within this fraction of the radius from the loaded diametral plane count as
 #: "near the loaded diameter" (a uniform spread over the disc puts 31.5 % there)
@@ -125,7 +125,82 @@ def _jaw_force(model, gids):
     return math.fsum(model.owned_values(gids, model.particles.force[:, 0])[1])
 
 
-def run_bts(specimen, params, progress=None, observer=None, domain=None):
+class BtsLoading:
+    """The loading stage of a Brazilian test (see :mod:`bpmpipe.lab.driver`): the jaw
+    balls move towards each other at a constant speed; a row is the jaw approach, the
+    diametral strain, the load of the disc on the jaws, 2F / (pi D t) and the break
+    counts."""
+
+    test = "bts"
+    columns = ("step", "time", "displacement", "diametral_strain", "load",
+               "tensile_stress", "breaks_tension", "breaks_shear")
+
+    def __init__(self, left, right, centre, speed, loading_start, diameter, thickness):
+        self.left = left
+        self.right = right
+        self.centre = centre
+        self.speed = speed
+        self.loading_start = loading_start
+        self.diameter = diameter
+        self.thickness = thickness
+
+    @classmethod
+    def start(cls, model, specimen, params):
+        """Choose the jaw balls of the relaxed disc and set them moving.
+
+        Raises
+        ------
+        InputError
+            A jaw's arc holds no ball.
+        """
+        diameter = float(specimen.attrs["diameter"])
+        left, right, centre = _jaw_gids(model, params["test.bts_contact_arc"])
+        if not (len(left) and len(right)):
+            raise InputError("test.bts_contact_arc", params["test.bts_contact_arc"],
+                             "holds no rim ball of this disc; widen the arc or refine the "
+                             "disc")
+        speed = 0.5 * params["test.strain_per_step"] * diameter / model.dt
+        p = model.particles
+        for jaw, sign in ((left, 1.0), (right, -1.0)):
+            held = np.isin(p.gid, jaw)  # owned balls and ghosts alike
+            p.driven[held] = 1
+            p.vel[held] = [sign * speed, 0.0, 0.0]
+            p.angvel[held] = 0.0
+        return cls(left, right, centre, speed, model.time, diameter,
+                   float(specimen.attrs["height"]))
+
+    def sample(self, model):
+        displacement = 2.0 * self.speed * (model.time - self.loading_start)
+        strain = displacement / self.diameter
+        # the force of the disc on each jaw's balls, pushing the jaws apart
+        load = 0.5 * (_jaw_force(model, self.right) - _jaw_force(model, self.left))
+        tension, shear = model.break_counts()
+        return (model.step_count, model.time, displacement, strain, load,
+                brazilian_strength(load, self.diameter, self.thickness), tension, shear)
+
+    @staticmethod
+    def watched(row):
+        return row[4], row[3], row[6] + row[7]
+
+    @staticmethod
+    def status(row, watch):
+        step, _, _, strain, load, _, tension, shear = row
+        return (f"bts: step {step}  strain {strain:.3e}  load {load / 1e3:.3f} kN  peak "
+                f"{watch.peak / 1e3:.3f} kN  breaks {tension}T/{shear}S")
+
+    def state(self):
+        return {"left": self.left, "right": self.right, "centre": self.centre,
+                "speed": self.speed, "loading_start": self.loading_start,
+                "diameter": self.diameter, "thickness": self.thickness}
+
+    @classmethod
+    def restore(cls, state):
+        return cls(state["left"], state["right"], state["centre"], state["speed"],
+                   state["loading_start"], state["diameter"], state["thickness"])
+
+
+def run_bts(specimen, params, progress=None, domain=None, restart=None, resume=None,
+            observer=None):
     """Run a virtual Brazilian test.
 
     Parameters
@@ -138,12 +213,16 @@ def run_bts(specimen, params, progress=None, observer=None, domain=None):
         rule is :class:`~bpmpipe.lab.stopping.PeakWatch`.
     progress : callable, optional
         Receives a status line every ``test.progress_every`` steps.
-    observer : callable, optional
-        Called as ``observer(model)`` on every rank after every sample (e.g. a VTK
-        writer).
     domain : bpmpipe.parallel.domain.MpiDomain, optional
         Run domain-decomposed; every rank returns the same curves and responses, equal
         to the serial run's.
+    restart : str or Path, optional
+        Write a restart file here every ``test.restart_every`` loading steps.
+    resume : bpmpipe.lab.driver.Restart, optional
+        Continue from a restart file (:func:`bpmpipe.lab.driver.load_restart`).
+    observer : callable, optional
+        Called as ``observer(model)`` on every rank after every sample (e.g. a VTK
+        writer).
 
     Returns
     -------
@@ -161,63 +240,31 @@ def run_bts(specimen, params, progress=None, observer=None, domain=None):
     if shape != "disc":
         raise InputError("specimen.shape", shape, "the Brazilian test needs a disc (disc)")
     start = time.perf_counter()
-    model = build_model(specimen, params, domain=domain)
-    model.step(params["test.relax_steps"])
+    if resume is None:
+        model = build_model(specimen, params, domain=domain)
+        model.step(params["test.relax_steps"])
+        loading = BtsLoading.start(model, specimen, params)
+        state = None
+    else:
+        model, state = resume.model, resume.progress
+        loading = BtsLoading.restore(resume.loading_state)
+    checkpoint = (Checkpoint(restart, params["test.restart_every"], specimen, params)
+                  if restart is not None else None)
+    rows = run_loading(model, loading, params, progress, observer, checkpoint, state)
 
-    diameter = float(specimen.attrs["diameter"])
-    thickness = float(specimen.attrs["height"])
-    left, right, centre = _jaw_gids(model, params["test.bts_contact_arc"])
-    if not (len(left) and len(right)):
-        raise InputError("test.bts_contact_arc", params["test.bts_contact_arc"],
-                         "holds no rim ball of this disc; widen the arc or refine the disc")
-    speed = 0.5 * params["test.strain_per_step"] * diameter / model.dt
-    p = model.particles
-    for jaw, sign in ((left, 1.0), (right, -1.0)):
-        held = np.isin(p.gid, jaw)  # owned balls and ghosts alike
-        p.driven[held] = 1
-        p.vel[held] = [sign * speed, 0.0, 0.0]
-        p.angvel[held] = 0.0
-    loading_start = model.time
-
-    every = params["test.sample_every"]
-    report_every = params["test.progress_every"]
-    watch = PeakWatch.from_params(params)
-    rows = []
-    load_steps = 0
-    while True:
-        model.step(every)
-        load_steps += every
-        displacement = 2.0 * speed * (model.time - loading_start)
-        strain = displacement / diameter
-        # the force of the disc on each jaw's balls, pushing the jaws apart
-        load = 0.5 * (_jaw_force(model, right) - _jaw_force(model, left))
-        tension, shear = model.break_counts()
-        rows.append((model.step_count, model.time, displacement, strain, load,
-                     brazilian_strength(load, diameter, thickness), tension, shear))
-        if observer is not None:
-            observer(model)
-        stop = watch.update(load, strain, tension + shear)
-        if progress and report_every and load_steps % report_every < every:
-            progress(f"bts: step {model.step_count}  strain {strain:.3e}  load "
-                     f"{load / 1e3:.3f} kN  peak {watch.peak / 1e3:.3f} kN  breaks "
-                     f"{tension}T/{shear}S")
-        if stop:
-            break
-
-    curves = rows_to_curves(rows, ("step", "time", "displacement", "diametral_strain",
-                                   "load", "tensile_stress", "breaks_tension",
-                                   "breaks_shear"))
+    curves = rows_to_curves(rows, BtsLoading.columns)
     peak = int(np.argmax(curves["load"]))
     breaks = model.gathered_breaks()
     near, coverage = split_measures(breaks["position"][breaks["mode"] == BREAK_TENSION],
-                                    centre, 0.5 * diameter)
+                                    loading.centre, 0.5 * loading.diameter)
     responses = {
-        "bts_pa": brazilian_strength(float(curves["load"][peak]), diameter, thickness),
+        "bts_pa": brazilian_strength(float(curves["load"][peak]), loading.diameter,
+                                     loading.thickness),
         "peak_load_n": float(curves["load"][peak]),
         "diametral_strain_at_peak": float(curves["diametral_strain"][peak]),
         "tension_near_diameter": near,
         "split_coverage": coverage,
-        "jaw_balls": int(len(left) + len(right)),
+        "jaw_balls": int(len(loading.left) + len(loading.right)),
         "breaks_tension": int(curves["breaks_tension"][-1]),
         "breaks_shear": int(curves["breaks_shear"][-1]),
         **run_record(specimen, model, start),

@@ -24,19 +24,14 @@ import time
 
 import numpy as np
 
-from bpmpipe.dem.servo_wall import (
-    ServoCylinder,
-    WallHook,
-    fit_timestep,
-    planar_wall_stiffness,
-    servo_speed,
-)
+from bpmpipe.dem.servo_wall import PlatenServo, ServoCylinder
 from bpmpipe.dem.walls import PlanarWalls
 from bpmpipe.errors import InputError, SimulationError
 from bpmpipe.lab.curves import rows_to_curves
+from bpmpipe.lab.driver import Checkpoint, Progress, run_loading
 from bpmpipe.lab.features import curve_features
+from bpmpipe.lab.harness import TestResult, build_model, run_record
 from bpmpipe.lab.stopping import PeakWatch
-from bpmpipe.lab.ucs import TestResult, build_model, run_record
 
 #: servo walls move at most this fraction of the smallest radius per step: fast enough to
 #: push in the few balls that stand proud of the relaxed surface and to follow the
@@ -51,39 +46,36 @@ CONVERGED_SAMPLES = 5
 MAX_CONSOLIDATION_STEPS = 200_000
 
 
-class _PlatenServo:
-    """Servo on both platens towards the same axial stress (consolidation)."""
-
-    def __init__(self, cylinder, target, gain, max_speed):
-        self.cylinder = cylinder
-        self.target = target
-        self.gain = gain
-        self.max_speed = max_speed
-        self.stiffness = np.zeros(2)
-
-    def __call__(self, model):
-        w, p = model.walls, model.particles
-        planar_wall_stiffness(w.point, w.normal, w.candidates, p.pos, p.radius,
-                              model.laws.contact_modulus, self.stiffness)
-        area = math.pi * self.cylinder.radius**2
-        for k in range(2):
-            stress = float(w.force[k] @ w.normal[k]) / area
-            speed = servo_speed(stress, self.target, area, self.stiffness[k], model.dt,
-                                self.gain, self.max_speed)
-            w.velocity[k] = -speed * w.normal[k]
-
-
 def _axial_stress(force, cylinder):
     """sigma_1 from the platen forces (W, 3) over the current cross-section."""
     return 0.5 * float(force[0, 2] - force[1, 2]) / (math.pi * cylinder.radius**2)
 
 
-def _consolidate(model, hook, cylinder, params, progress):
+def fit_timestep(model, safety, fixed=None):
+    """Lower ``model.dt`` to ``safety`` times the critical step with the model's
+    boundaries in place, or check a ``fixed`` time step (the ``test.timestep``
+    parameter) against it.
+
+    Raises
+    ------
+    InputError
+        ``fixed`` is above the critical time step.
+    """
+    critical = model.estimate_critical_timestep()
+    if fixed is None:
+        model.dt = min(model.dt, safety * critical)
+    elif fixed > critical:
+        raise InputError("test.timestep", fixed,
+                         f"must be <= the critical time step {critical:.4g} s with the "
+                         "cylindrical walls in place")
+
+
+def _consolidate(model, cylinder, params, progress):
     """Servo platens and cylinder to sigma_3; returns the steps it took."""
     target = cylinder.target
     w = model.walls
-    hook.control = _PlatenServo(cylinder, target, params["test.servo_gain"],
-                                cylinder.max_speed)
+    servo = PlatenServo(cylinder, target, params["test.servo_gain"], cylinder.max_speed)
+    model.add_boundary(servo)
     every = params["test.sample_every"]
     tolerance = params["test.servo_tolerance"]
     good = 0
@@ -103,12 +95,97 @@ def _consolidate(model, hook, cylinder, params, progress):
                 "test.servo_gain or raise test.servo_tolerance")
     if progress:
         progress(f"triaxial: consolidated to {target / 1e6:.3g} MPa in {steps} steps")
-    hook.control = None
+    model.remove_boundary(servo)
     w.velocity[:] = 0.0
     return steps
 
 
-def run_triaxial(specimen, params, progress=None, observer=None):
+class TriaxialLoading:
+    """The axial loading of a triaxial test (see :mod:`bpmpipe.lab.driver`): the platens
+    close at a constant speed while the servo cylinder holds sigma_3; a row is the axial
+    strain, the lateral strain from the cylinder radius, the volumetric strain, sigma_1,
+    the measured radial stress, the deviator and the break counts."""
+
+    test = "triaxial"
+    columns = ("step", "time", "axial_strain", "lateral_strain", "volumetric_strain",
+               "axial_stress", "confining_stress", "deviator_stress", "breaks_tension",
+               "breaks_shear")
+
+    def __init__(self, cylinder, sigma3, height0, radius0, consolidation_steps):
+        self.cylinder = cylinder
+        self.sigma3 = sigma3
+        self.height0 = height0
+        self.radius0 = radius0
+        self.consolidation_steps = consolidation_steps
+
+    @classmethod
+    def start(cls, model, params, progress):
+        """Place platens and the servo cylinder on the relaxed specimen, consolidate to
+        ``test.confining_stress`` and set the platens closing."""
+        sigma3 = params["test.confining_stress"]
+        p = model.particles
+        bottom, top = model.extent(2)
+        centre = p.pos[:, :2].mean(axis=0)
+        outer = float((np.hypot(p.pos[:, 0] - centre[0], p.pos[:, 1] - centre[1])
+                       + p.radius).max())
+        model.walls = PlanarWalls.create(
+            [[0.0, 0.0, bottom], [0.0, 0.0, top]], [[0, 0, 1], [0, 0, -1]],
+            np.zeros((2, 3)), params["test.platen_friction"], p.count)
+        model.rebuild()
+        cylinder = ServoCylinder(centre=centre, radius=outer, target=sigma3,
+                                 gain=params["test.servo_gain"], max_speed=0.0)
+        model.add_boundary(cylinder)
+        fit_timestep(model, params["test.timestep_safety"], params["test.timestep"])
+        cylinder.max_speed = SERVO_MAX_TRAVEL * float(p.radius.min()) / model.dt
+        consolidation_steps = (_consolidate(model, cylinder, params, progress)
+                               if sigma3 > 0 else 0)
+        w = model.walls
+        height0 = float(w.point[1, 2] - w.point[0, 2])
+        speed = 0.5 * params["test.strain_per_step"] * height0 / model.dt
+        w.velocity[0] = [0.0, 0.0, speed]
+        w.velocity[1] = [0.0, 0.0, -speed]
+        return cls(cylinder, sigma3, height0, cylinder.radius, consolidation_steps)
+
+    def sample(self, model):
+        w, cylinder = model.walls, self.cylinder
+        height = float(w.point[1, 2] - w.point[0, 2])
+        strain = (self.height0 - height) / self.height0
+        lateral = -(cylinder.radius - self.radius0) / self.radius0
+        sigma1 = _axial_stress(model.wall_forces(), cylinder)
+        tension, shear = model.break_counts()
+        return (model.step_count, model.time, strain, lateral, strain + 2.0 * lateral,
+                sigma1, cylinder.stress(height), sigma1 - self.sigma3, tension, shear)
+
+    @staticmethod
+    def watched(row):
+        return row[7], row[2], row[8] + row[9]
+
+    @staticmethod
+    def status(row, watch):
+        step, _, strain, _, _, sigma1, radial, _, tension, shear = row
+        return (f"triaxial: step {step}  strain {strain:.3e}  sigma1 {sigma1 / 1e6:.2f} "
+                f"MPa  sigma3 {radial / 1e6:.3f} MPa  breaks {tension}T/{shear}S")
+
+    def state(self):
+        own = {"sigma3": self.sigma3, "height0": self.height0, "radius0": self.radius0,
+               "consolidation_steps": self.consolidation_steps}
+        own.update({f"cylinder_{k}": v for k, v in self.cylinder.state().items()})
+        return own
+
+    @classmethod
+    def restore(cls, model, state):
+        """The loading of a restart file, its servo cylinder added to ``model``."""
+        cylinder = ServoCylinder(centre=np.zeros(2), radius=0.0, target=0.0, gain=0.0,
+                                 max_speed=0.0)
+        cylinder.restore({k[len("cylinder_"):]: v for k, v in state.items()
+                          if k.startswith("cylinder_")})
+        model.add_boundary(cylinder)
+        return cls(cylinder, state["sigma3"], state["height0"], state["radius0"],
+                   int(state["consolidation_steps"]))
+
+
+def run_triaxial(specimen, params, progress=None, domain=None, restart=None, resume=None,
+                 observer=None):
     """Run a virtual triaxial test at the confining stress ``test.confining_stress``.
 
     Parameters
@@ -120,6 +197,12 @@ def run_triaxial(specimen, params, progress=None, observer=None):
         ``test.servo_tolerance`` and the loading settings of the UCS test).
     progress : callable, optional
         Receives a status line every ``test.progress_every`` steps.
+    domain : None
+        Serial only for now: the servo cylinder's force is not summed over ranks.
+    restart : str or Path, optional
+        Write a restart file here every ``test.restart_every`` loading steps.
+    resume : bpmpipe.lab.driver.Restart, optional
+        Continue the axial loading from a restart file.
     observer : callable, optional
         Called as ``observer(model)`` after every sample of the axial loading.
 
@@ -131,75 +214,35 @@ def run_triaxial(specimen, params, progress=None, observer=None):
         responses ``sigma1_peak_pa``, ``deviator_peak_pa``, ``young_pa``, ``poisson``,
         ``confining_max_error`` (largest relative departure of the measured sigma_3
         from its target during loading) and the curve features.
+
+    Raises
+    ------
+    InputError
+        The specimen is not a cylinder, the domain has more than one rank, or
+        ``test.timestep`` is above the critical time step with the cylinder in place.
     """
     shape = specimen.attrs.get("shape")
     if shape != "cylinder":
         raise InputError("specimen.shape", shape, "the triaxial test needs a cylinder "
                          "(cylinder)")
+    if domain is not None and domain.size > 1:
+        raise InputError("ranks", domain.size, "the triaxial test runs on 1 rank")
     start = time.perf_counter()
-    sigma3 = params["test.confining_stress"]
-    model = build_model(specimen, params)
-    p = model.particles
-    model.step(params["test.relax_steps"])
+    if resume is None:
+        model = build_model(specimen, params)
+        model.step(params["test.relax_steps"])
+        loading = TriaxialLoading.start(model, params, progress)
+        # the consolidated state, where the loading starts, is the first row
+        state = Progress(PeakWatch.from_params(params), [loading.sample(model)])
+    else:
+        model, state = resume.model, resume.progress
+        loading = TriaxialLoading.restore(model, resume.loading_state)
+    checkpoint = (Checkpoint(restart, params["test.restart_every"], specimen, params)
+                  if restart is not None else None)
+    rows = run_loading(model, loading, params, progress, observer, checkpoint, state)
 
-    bottom, top = model.extent(2)
-    centre = p.pos[:, :2].mean(axis=0)
-    outer = float((np.hypot(p.pos[:, 0] - centre[0], p.pos[:, 1] - centre[1])
-                   + p.radius).max())
-    model.walls = PlanarWalls.create(
-        [[0.0, 0.0, bottom], [0.0, 0.0, top]], [[0, 0, 1], [0, 0, -1]], np.zeros((2, 3)),
-        params["test.platen_friction"], p.count)
-    model.rebuild()
-    rate = params["test.strain_per_step"]
-    cylinder = ServoCylinder(centre=centre, radius=outer, target=sigma3,
-                             gain=params["test.servo_gain"], max_speed=0.0)
-    fit_timestep(model, [cylinder], params["test.timestep_safety"], params["test.timestep"])
-    cylinder.max_speed = SERVO_MAX_TRAVEL * float(p.radius.min()) / model.dt
-    hook = WallHook(model, [cylinder])
-    hook.install()
-    consolidation_steps = (_consolidate(model, hook, cylinder, params, progress) if sigma3 > 0
-                           else 0)
-
-    w = model.walls
-    height0 = float(w.point[1, 2] - w.point[0, 2])
-    radius0 = cylinder.radius
-    speed = 0.5 * rate * height0 / model.dt
-    w.velocity[0] = [0.0, 0.0, speed]
-    w.velocity[1] = [0.0, 0.0, -speed]
-    every = params["test.sample_every"]
-    report_every = params["test.progress_every"]
-    watch = PeakWatch.from_params(params)
-
-    def sample():
-        """One row of the curves at the current state."""
-        height = float(w.point[1, 2] - w.point[0, 2])
-        strain = (height0 - height) / height0
-        lateral = -(cylinder.radius - radius0) / radius0
-        sigma1 = _axial_stress(model.wall_forces(), cylinder)
-        tension, shear = model.break_counts()
-        return (model.step_count, model.time, strain, lateral, strain + 2.0 * lateral,
-                sigma1, cylinder.stress(height), sigma1 - sigma3, tension, shear)
-
-    rows = [sample()]  # the consolidated state, where the loading starts
-    load_steps = 0
-    while True:
-        model.step(every)
-        load_steps += every
-        rows.append(sample())
-        _, _, strain, _, _, sigma1, radial, deviator, tension, shear = rows[-1]
-        if observer is not None:
-            observer(model)
-        stop = watch.update(deviator, strain, tension + shear)
-        if progress and report_every and load_steps % report_every < every:
-            progress(f"triaxial: step {model.step_count}  strain {strain:.3e}  sigma1 "
-                     f"{sigma1 / 1e6:.2f} MPa  sigma3 {radial / 1e6:.3f} MPa  breaks "
-                     f"{tension}T/{shear}S")
-        if stop:
-            break
-
-    curves = rows_to_curves(rows, ("step", "time", "axial_strain", "lateral_strain",
-                                   "volumetric_strain", "axial_stress", "confining_stress",
-                                   "deviator_stress", "breaks_tension", "breaks_shear"))
+    sigma3 = loading.sigma3
+    curves = rows_to_curves(rows, TriaxialLoading.columns)
     features = curve_features(curves["axial_strain"], curves["deviator_stress"],
                               curves["lateral_strain"],
                               curves["breaks_tension"] + curves["breaks_shear"])
@@ -215,7 +258,7 @@ def run_triaxial(specimen, params, progress=None, observer=None):
         **features,
         "breaks_tension": int(curves["breaks_tension"][-1]),
         "breaks_shear": int(curves["breaks_shear"][-1]),
-        "consolidation_steps": int(consolidation_steps),
+        "consolidation_steps": int(loading.consolidation_steps),
         **run_record(specimen, model, start),
     }
     return TestResult(curves, responses, model)

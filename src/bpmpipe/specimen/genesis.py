@@ -16,7 +16,6 @@ test (see :mod:`bpmpipe.lab.ucs`), because that relaxation depends on the bond m
 """
 
 import math
-import sys
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -25,11 +24,11 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from bpmpipe.dem.bonds import BondedPairs
-from bpmpipe.dem.integrator import leapfrog
+from bpmpipe.dem.hooks import Boundary
 from bpmpipe.dem.model import Laws, Model
 from bpmpipe.dem.neighbour import pairs_within_gap, spatial_order
 from bpmpipe.dem.state import Particles
-from bpmpipe.dem.walls import PlanarWalls, cylinder_wall_pass
+from bpmpipe.dem.walls import PlanarWalls, cylinder_wall_contacts
 from bpmpipe.errors import SimulationError
 
 #: solid fraction used to choose the number of particles (a frictionless dense packing)
@@ -86,48 +85,53 @@ def particle_count(volume, r_min, r_max):
     return int(round(TARGET_SOLID_FRACTION * volume / (4.0 / 3.0 * math.pi * mean_r3)))
 
 
-class _Vessel:
-    """Cylinder plus caps around a contact-only model; measures the isotropic stress."""
+class GenesisVessel(Boundary):
+    """The frictionless cylinder of genesis, and the growth of every radius.
 
-    def __init__(self, model, radius, height):
-        self.model = model
+    A boundary of the genesis model (:mod:`bpmpipe.dem.hooks`): each step it pushes the
+    balls back inside the cylinder and measures the isotropic wall stress (cylinder and
+    the two caps, the model's planar walls); after the step it scales every radius by
+    ``1 + growth``, which the neighbour list counts as travel.
+    """
+
+    def __init__(self, radius, height):
         self.radius = radius
         self.height = height
-        self.last_stress = 0.0
+        self.growth = 0.0
+        #: isotropic wall stress of the last step (Pa)
+        self.stress = 0.0
 
-    def step(self, growth):
-        m = self.model
-        p = m.particles
-        m.compute_forces()
-        radial = cylinder_wall_pass(0.0, 0.0, self.radius, p.pos, p.radius, p.force,
-                                    m.laws.contact_modulus)
-        vmax2 = leapfrog(p.pos, p.vel, p.angvel, p.force, p.torque, p.mass, p.inertia, p.radius,
-                         p.driven, m.dt, m.laws.damping)
-        if not math.isfinite(vmax2):
-            raise SimulationError("genesis blew up (non-finite velocity)")
-        m._travel += math.sqrt(vmax2) * m.dt
-        if growth != 0.0:
-            self.scale_radii(growth)
-        if m._travel > 0.5 * m.skin:
-            m.rebuild()
-        caps = 0.5 * (abs(m.walls.force[0, 2]) + abs(m.walls.force[1, 2]))
+    def forces(self, model):
+        p = model.particles
+        radial, _ = cylinder_wall_contacts(0.0, 0.0, self.radius, p.pos, p.radius, p.force,
+                                           model.laws.contact_modulus)
+        caps = 0.5 * (abs(model.walls.force[0, 2]) + abs(model.walls.force[1, 2]))
         sigma_r = radial / (2.0 * math.pi * self.radius * self.height)
         sigma_z = caps / (math.pi * self.radius**2)
-        return (2.0 * sigma_r + sigma_z) / 3.0
+        self.stress = (2.0 * sigma_r + sigma_z) / 3.0
 
-    def scale_radii(self, strain):
-        """Scale every radius by (1 + strain), keeping the density."""
-        m = self.model
-        p = m.particles
-        p.radius *= 1.0 + strain
-        p.mass *= (1.0 + strain) ** 3
-        p.inertia *= (1.0 + strain) ** 5
-        m._travel += abs(strain) * float(p.radius.max())
+    def after_integrate(self, model):
+        """Scale every radius by (1 + growth), keeping the density; the largest radius
+        grew by the returned distance."""
+        if self.growth == 0.0:
+            return 0.0
+        p = model.particles
+        p.radius *= 1.0 + self.growth
+        p.mass *= (1.0 + self.growth) ** 3
+        p.inertia *= (1.0 + self.growth) ** 5
+        return abs(self.growth) * float(p.radius.max())
 
-    def set_modulus(self, modulus):
-        m = self.model
-        m.laws = replace(m.laws, contact_modulus=modulus)
-        m.dt = 0.5 * m.estimate_critical_timestep()
+    def step(self, model, growth):
+        """One model step with the radii growing by ``growth``; the wall stress (Pa)."""
+        self.growth = growth
+        model.step()
+        return self.stress
+
+
+def _set_contact_modulus(model, modulus):
+    """Switch the contact modulus of ``model`` and take half its critical time step."""
+    model.laws = replace(model.laws, contact_modulus=modulus)
+    model.dt = 0.5 * model.estimate_critical_timestep()
 
 
 @njit(cache=True)
@@ -185,7 +189,7 @@ def _cloud(rng, radius, vessel_r, height, tries=64):
     return pos
 
 
-def _servo(vessel, target, modulus, gain, tolerance, steps):
+def _servo(model, vessel, target, modulus, gain, tolerance, steps):
     """Proportional stress servo on the radii.
 
     Every step the radii grow by gain * error * target / modulus, a radius strain
@@ -200,12 +204,11 @@ def _servo(vessel, target, modulus, gain, tolerance, steps):
     while good < CONVERGED_CHECKS:
         mean = 0.0
         for _ in range(SERVO_EVERY):
-            mean += vessel.step(growth) / SERVO_EVERY
+            mean += vessel.step(model, growth) / SERVO_EVERY
         steps += SERVO_EVERY
         error = min(1.0, (target - mean) / target)
         good = good + 1 if abs(error) < tolerance else 0
         growth = gain * error * target / modulus
-        vessel.last_stress = mean
         if steps > MAX_GENESIS_STEPS:
             raise SimulationError(f"genesis servo did not converge in {steps} steps (stress "
                                   f"{mean:.3g} Pa, target {target:.3g} Pa)")
@@ -264,11 +267,13 @@ def make_specimen(params, progress=None):
     laws = Laws(bond_modulus=stiff, bond_ratio=1.0, radius_multiplier=1.0, moment_factor=1.0,
                 tan_friction=0.0, contact_modulus=soft, contact_ratio=1.0, friction=0.0,
                 damping=0.7)
+    vessel = GenesisVessel(vessel_r, height)
     model = Model(particles, BondedPairs.install([], [], particles.gid, 1.0, 1.0), laws,
-                  walls=walls)
+                  walls=walls, boundaries=[vessel])
+    # a skin of half the smallest cloud radius from here on (the radii grow); the first
+    # list, and with it the first time-step estimate, were made at the default skin
     model.skin = 0.5 * r_min * CLOUD_RADIUS_FRACTION
-    vessel = _Vessel(model, vessel_r, height)
-    vessel.set_modulus(soft)
+    _set_contact_modulus(model, soft)
     say = progress or (lambda text: None)
     say(f"genesis: {n} particles, R in [{r_min:.4g}, {r_max:.4g}] m, seed "
         f"{params['specimen.seed']}")
@@ -276,22 +281,22 @@ def make_specimen(params, progress=None):
     # phase 2: soft contacts; the radii grow under a proportional stress servo until the
     # packing is jammed at a large overlap strain (cheap to reach with a fast servo)
     soft_target = SOFT_OVERLAP_STRAIN * soft
-    steps = _servo(vessel, soft_target, soft, SOFT_SERVO_GAIN, SOFT_TOLERANCE, 0)
+    steps = _servo(model, vessel, soft_target, soft, SOFT_SERVO_GAIN, SOFT_TOLERANCE, 0)
     say(f"genesis: soft packing jammed after {steps} steps")
 
     # phase 3: still soft (a 30x larger time step lets the packing rearrange quickly),
     # servo down to the overlap strain of the locked-in stress at the genesis modulus
-    steps = _servo(vessel, target * soft / stiff, soft, SOFT_SERVO_GAIN, STRESS_TOLERANCE,
+    steps = _servo(model, vessel, target * soft / stiff, soft, SOFT_SERVO_GAIN, STRESS_TOLERANCE,
                    steps)
     # phase 4: switch to the genesis modulus.  Every contact force scales by the same
     # factor, so the packing stays in equilibrium at the locked-in stress; settle.
     p = model.particles
     p.vel[:] = 0.0
     p.angvel[:] = 0.0
-    vessel.set_modulus(stiff)
+    _set_contact_modulus(model, stiff)
     stress = 0.0
     for _ in range(SETTLE_STEPS):
-        stress += vessel.step(0.0) / SETTLE_STEPS
+        stress += vessel.step(model, 0.0) / SETTLE_STEPS
     steps += SETTLE_STEPS
     say(f"genesis: locked-in stress {stress:.4g} Pa after {steps} steps")
 
@@ -326,8 +331,3 @@ def make_specimen(params, progress=None):
         f"{removed} unbonded balls removed, "
         f"porosity {attrs['porosity']:.3f}")
     return Specimen(pos, radius, bond_a, bond_b, attrs)
-
-
-def stderr_progress(text):
-    """Progress printer used by the command line."""
-    print(text, file=sys.stderr, flush=True)
