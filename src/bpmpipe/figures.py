@@ -71,11 +71,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     png = args.root / PNG_PATH
     png.parent.mkdir(parents=True, exist_ok=True)
+    commit = git_commit()  # before the run: its outputs are tracked files
     command, responses = run_default_ucs(png)
     record = {
         "command": " ".join(command[:2] + ["--json"]),
         "bpmpipe_version": bpmpipe.__version__,
-        "git_commit": git_commit(),
+        "git_commit": commit,
         "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
         "responses": responses,
         "table_row": table_row(responses),
