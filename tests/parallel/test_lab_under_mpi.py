@@ -1,7 +1,8 @@
 """The virtual lab under MPI: pictures of failure from ``bpmpipe ucs`` (VTK snapshots at
 chosen steps and the crack PNG) are the same from 2 ranks as from one (the snapshot is
-gathered by global id); a Brazilian test on 2 ranks equals the serial one bit for bit;
-the tests that are not domain-decomposed refuse 2 ranks."""
+gathered by global id); a Brazilian test on 2 ranks equals the serial one bit for bit,
+and so does one stopped serially and resumed on 2 ranks from its restart file; the
+tests that are not domain-decomposed refuse 2 ranks."""
 
 import subprocess
 import sys
@@ -76,8 +77,8 @@ def disc_file(tmp_path_factory):
     return path
 
 
-def bts(disc_file, out, ranks=None):
-    cmd = [str(BPMPIPE), "bts", "--specimen", str(disc_file), "--out", str(out), *FAST]
+def bts(out, *options, ranks=None):
+    cmd = [str(BPMPIPE), "bts", "--out", str(out), *options, *FAST]
     if ranks:
         cmd = [str(MPIEXEC), "-n", str(ranks), *cmd]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
@@ -85,14 +86,33 @@ def bts(disc_file, out, ranks=None):
     return read_run(out)
 
 
-@pytest.mark.parametrize("ranks", [2, 3])
-def test_brazilian_test_on_n_ranks_equals_serial(disc_file, tmp_path, ranks):
-    serial = bts(disc_file, tmp_path / "serial.nc")
-    parallel = bts(disc_file, tmp_path / "parallel.nc", ranks)
-    names = [v for v in serial.data_vars if v.startswith(("curve_", "break_"))]
+@pytest.fixture(scope="module")
+def serial_bts(disc_file, tmp_path_factory):
+    return bts(tmp_path_factory.mktemp("bts") / "serial.nc", "--specimen", str(disc_file))
+
+
+def assert_same_curves_and_breaks(a, b):
+    names = [v for v in a.data_vars if v.startswith(("curve_", "break_"))]
     assert "curve_load" in names and "break_gid_a" in names
-    assert len(serial["break_step"]) > 10, "the disc broke"
     for name in names:
-        np.testing.assert_array_equal(parallel[name].values, serial[name].values,
-                                      err_msg=name)
-    assert parallel.attrs["ranks"] == ranks and serial.attrs["ranks"] == 1
+        np.testing.assert_array_equal(b[name].values, a[name].values, err_msg=name)
+
+
+@pytest.mark.parametrize("ranks", [2, 3])
+def test_brazilian_test_on_n_ranks_equals_serial(disc_file, serial_bts, tmp_path, ranks):
+    parallel = bts(tmp_path / "parallel.nc", "--specimen", str(disc_file), ranks=ranks)
+    assert len(serial_bts["break_step"]) > 10, "the disc broke"
+    assert_same_curves_and_breaks(serial_bts, parallel)
+    assert parallel.attrs["ranks"] == ranks and serial_bts.attrs["ranks"] == 1
+
+
+def test_brazilian_test_resumed_on_two_ranks_equals_the_uninterrupted_run(
+        disc_file, serial_bts, tmp_path):
+    restart = tmp_path / "restart.nc"
+    stop = 0.6 * float(serial_bts["curve_diametral_strain"].values[-1])
+    part = bts(tmp_path / "part.nc", "--specimen", str(disc_file), "--restart", str(restart),
+               "--set", "test.restart_every=1000", "--set", f"test.max_strain={stop}")
+    assert len(part["curve_step"]) < len(serial_bts["curve_step"])
+    resumed = bts(tmp_path / "resumed.nc", "--resume", str(restart), ranks=2)
+    assert_same_curves_and_breaks(serial_bts, resumed)
+    assert resumed.attrs["ranks"] == 2

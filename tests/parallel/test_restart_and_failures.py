@@ -80,7 +80,7 @@ def test_missing_or_truncated_restart_is_refused_and_nothing_overwritten(
     out.write_text("an earlier result")
     done = ucs("--resume", str(bad), "--out", str(out), *FAST)
     assert done.returncode == 2
-    assert "--resume" in done.stderr and str(bad) in done.stderr
+    assert "restart file" in done.stderr and str(bad) in done.stderr
     assert out.read_text() == "an earlier result"
 
 

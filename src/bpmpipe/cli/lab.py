@@ -42,23 +42,24 @@ def cmd_genesis(args):
 
 
 def run_virtual_test(args, test, shape, runner, *, extra=(), decomposed=False,
-                     decomposition=None, restartable=False):
+                     decomposition=None):
     """Shared body of the virtual-test commands: specimen, run, run file, pictures.
 
     Parameters
     ----------
     args : argparse.Namespace
         With the options of :func:`~bpmpipe.cli.options.add_common_options` and
-        :func:`~bpmpipe.cli.options.add_test_outputs`, and ``restart`` and ``resume``
-        if ``restartable``.
+        :func:`~bpmpipe.cli.options.add_test_outputs`.
     test : str
         Command name: picture prefix, run-file test kind, messages.
     shape : {"cylinder", "disc"}
         Default ``specimen.shape``.
     runner : callable
-        ``runner(specimen, params, progress, observer=..., [domain=...],
-        [restart=..., resume=...])`` returning a ``TestResult`` (curves, responses,
-        model).
+        ``runner(specimen, params, progress, observer=..., restart=..., [resume=...],
+        [domain=...])`` returning a ``TestResult`` (curves, responses, model):
+        ``restart`` a file to write every ``test.restart_every`` loading steps (from
+        ``--restart``), ``resume`` a :class:`~bpmpipe.lab.driver.Restart` (from
+        ``--resume``).
     extra : sequence of (str, object)
         Parameter overrides after ``--set`` (from the command's own options).
     decomposed : bool
@@ -67,10 +68,6 @@ def run_virtual_test(args, test, shape, runner, *, extra=(), decomposed=False,
         one rank is refused.
     decomposition : tuple of int, optional
         ``--decomposition`` (px, py, pz), checked against the number of ranks.
-    restartable : bool
-        The runner takes ``restart`` (a file to write every ``test.restart_every``
-        loading steps) and ``resume`` (model and loading state of
-        :func:`bpmpipe.lab.restart.load_restart`), from ``--restart`` / ``--resume``.
 
     Returns
     -------
@@ -85,24 +82,22 @@ def run_virtual_test(args, test, shape, runner, *, extra=(), decomposed=False,
     if not decomposed:
         one_rank_only(test)
     p = resolve_test_params(args, shape, extra)
-    for option in ("out", "plot") + (("restart",) if restartable else ()):
+    for option in ("out", "plot", "restart"):
         check_out(getattr(args, option), f"--{option}")
     series = picture_series(args, test)
-    resume_file = args.resume if restartable else None
-    if resume_file and args.specimen:
+    if args.resume and args.specimen:
         raise InputError("--specimen", args.specimen, "give either --specimen or --resume")
     domain, rank = world(decomposition) if decomposed else (None, 0)
     progress = None if args.quiet or rank else say
-    restart_args = {}
-    if restartable:
-        if args.restart and not p["test.restart_every"]:
-            p["test.restart_every"] = DEFAULT_RESTART_EVERY
-        restart_args["restart"] = args.restart
-    if resume_file:
-        from bpmpipe.lab.restart import load_restart
+    if args.restart and not p["test.restart_every"]:
+        p["test.restart_every"] = DEFAULT_RESTART_EVERY
+    restart_args = {"restart": args.restart}
+    if args.resume:
+        from bpmpipe.lab.driver import load_restart
 
-        model, state, specimen, p = load_restart(resume_file, p, domain)
-        restart_args["resume"] = (model, state)
+        resume = load_restart(args.resume, p, test, domain)
+        specimen, p = resume.specimen, resume.params
+        restart_args["resume"] = resume
     elif args.specimen:
         specimen = load_specimen(args.specimen)
     else:
@@ -126,7 +121,7 @@ def cmd_ucs(args):
     from bpmpipe.lab.ucs import run_ucs
 
     result = run_virtual_test(args, "ucs", "cylinder", run_ucs, decomposed=True,
-                              decomposition=args.decomposition, restartable=True)
+                              decomposition=args.decomposition)
     if result is None:
         return 0
     r = result.responses

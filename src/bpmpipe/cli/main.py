@@ -10,7 +10,6 @@ import sys
 from bpmpipe.cli.lab import cmd_bts, cmd_envelope, cmd_genesis, cmd_triaxial, cmd_ucs
 from bpmpipe.cli.labdata import cmd_lab_import, cmd_lab_show, column_spec
 from bpmpipe.cli.options import (
-    DEFAULT_RESTART_EVERY,
     add_common_options,
     add_test_outputs,
     decomposition_dims,
@@ -39,12 +38,6 @@ def _add_virtual_tests(sub):
     u = _test_parser(sub, "ucs", "run a virtual uniaxial compression test")
     add_common_options(u)
     add_test_outputs(u, "cylinder")
-    u.add_argument("--restart", metavar="FILE",
-                   help="write a restart file (.nc, atomic) every test.restart_every loading "
-                        f"steps (default {DEFAULT_RESTART_EVERY} with this option)")
-    u.add_argument("--resume", metavar="FILE",
-                   help="continue from a restart file, on any number of ranks, with the "
-                        "same parameters (replaces --specimen)")
     u.add_argument("--decomposition", type=decomposition_dims, metavar="PXxPYxPZ",
                    help="MPI sub-domains along x, y, z (product = ranks); default: chosen "
                         "from the specimen's shape (slabs along z for a cylinder)")

@@ -70,8 +70,8 @@ def add_common_options(p):
 
 
 def add_test_outputs(p, what):
-    """``--specimen``, ``--out``, ``--plot`` and the picture options of a virtual test on
-    a specimen of shape ``what``."""
+    """``--specimen``, ``--out``, ``--plot``, ``--restart``, ``--resume`` and the picture
+    options of a virtual test on a specimen of shape ``what``."""
     p.add_argument("--specimen", metavar="FILE",
                    help=f"specimen file from `bpmpipe genesis` (a {what}; default: make one "
                         "from the specimen.* parameters)")
@@ -79,6 +79,12 @@ def add_test_outputs(p, what):
                    help="run file to write (.nc): curves, breaks, responses, parameters, "
                         "provenance")
     p.add_argument("--plot", metavar="FILE", help="curve plot to write (.png)")
+    p.add_argument("--restart", metavar="FILE",
+                   help="write a restart file (.nc, atomic) every test.restart_every loading "
+                        f"steps (default {DEFAULT_RESTART_EVERY} with this option)")
+    p.add_argument("--resume", metavar="FILE",
+                   help="continue from a restart file with the same parameters (replaces "
+                        "--specimen); a decomposed test resumes on any number of ranks")
     add_picture_options(p)
 
 

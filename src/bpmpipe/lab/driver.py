@@ -34,6 +34,7 @@ import numpy as np
 import xarray as xr
 
 from bpmpipe.data.atomic import atomic_path
+from bpmpipe.data.jsonable import plain
 from bpmpipe.data.netcdf import load_netcdf
 from bpmpipe.dem.checkpoint import gather_state, model_from_state
 from bpmpipe.dem.model import Laws, Model
@@ -143,10 +144,6 @@ def _variables(prefix, arrays):
     return out
 
 
-def _plain(value):
-    return value.item() if hasattr(value, "item") else value
-
-
 def save_restart(checkpoint, model, loading, state):
     """Write a restart file (collective: every rank calls it, rank 0 writes)."""
     arrays = gather_state(model)
@@ -173,7 +170,7 @@ def save_restart(checkpoint, model, loading, state):
                "test_scalars_json": json.dumps(own_scalars),
                "parameters_json": json.dumps(checkpoint.params, sort_keys=True),
                "specimen_attrs_json": json.dumps(
-                   {k: _plain(v) for k, v in specimen.attrs.items()})})
+                   plain(specimen.attrs, nonfinite_as_none=False))})
     with atomic_path(checkpoint.path) as tmp:
         ds.to_netcdf(tmp, engine="netcdf4")
 
