@@ -26,8 +26,8 @@ means "overlaps of the shared file's size" (mean overlap / (R_A + R_B) 1.6e-3 in
 both).  About 9,000 steps, 17 s of one core for 10,000 spheres.
 
 The idea follows :mod:`bpmpipe.specimen.genesis` (a cylinder there, a box here); the
-loop is this module's own, over the model's public pieces (``compute_forces``,
-``rebuild``) and the :func:`bpmpipe.dem.integrator.leapfrog` kernel.
+model's own time loop runs it, with the FIRE relaxation and the radius growth as a
+boundary (:mod:`bpmpipe.dem.hooks`).
 """
 
 import math
@@ -40,7 +40,7 @@ from numba import njit
 
 from bpmpipe.data.atomic import atomic_path
 from bpmpipe.dem.bonds import BondedPairs
-from bpmpipe.dem.integrator import leapfrog
+from bpmpipe.dem.hooks import Boundary
 from bpmpipe.dem.model import Laws, Model
 from bpmpipe.dem.neighbour import pairs_within_gap, spatial_order
 from bpmpipe.dem.state import Particles
@@ -157,25 +157,26 @@ def _wall_stress(model, box):
     return float(np.mean([f[w, w // 2] / areas[w] for w in range(6)]))
 
 
-class _Compaction:
-    """The compaction's own loop over the DEM's public pieces (forces, leapfrog,
-    rebuild): a frictionless step, then the radii grow by a strain.
+class _Compaction(Boundary):
+    """The compaction as a boundary of the model (:mod:`bpmpipe.dem.hooks`): FIRE
+    relaxation each step and the growth of every radius after it.
 
-    The relaxation uses FIRE (Bitzek et al. 2006, "Structural relaxation made simple",
-    PRL 97:170201) on top of the leapfrog without damping: the velocities are turned
-    toward the forces while the power F.v is positive and zeroed when it turns
-    negative, which finds the force-balanced packing far faster than viscous or local
-    damping (the time step is kept fixed).
+    FIRE (Bitzek et al. 2006, "Structural relaxation made simple", PRL 97:170201) runs on
+    top of the model's leapfrog without damping: after the pair and wall forces of the
+    step, the velocities are turned toward the forces while the power F.v is positive and
+    zeroed when it turns negative, which finds the force-balanced packing far faster than
+    viscous or local damping (the time step is kept fixed).  After the integration every
+    radius grows by the strain :attr:`growth` (the density kept), and the travel this
+    adds is reported to the neighbour-list trigger.
     """
 
-    def __init__(self, model):
-        self.model = model
-        self.travel = 0.0
+    def __init__(self):
+        self.growth = 0.0
         self.alpha = FIRE_ALPHA
         self.positive = 0
 
-    def _fire(self):
-        p = self.model.particles
+    def forces(self, model):
+        p = model.particles
         f, v = p.force, p.vel
         power = float(np.vdot(f, v))
         if power > 0.0:
@@ -193,29 +194,15 @@ class _Compaction:
             self.alpha = FIRE_ALPHA
             self.positive = 0
 
-    def step(self, growth):
-        m = self.model
-        p = m.particles
-        m.compute_forces()
-        self._fire()
-        vmax2 = leapfrog(p.pos, p.vel, p.angvel, p.force, p.torque, p.mass, p.inertia,
-                         p.radius, p.driven, m.dt, 0.0)
-        if not math.isfinite(vmax2):
-            raise SimulationError("packing: compaction blew up (non-finite velocity)")
-        self.travel += math.sqrt(vmax2) * m.dt
-        if growth:
-            self.scale(1.0 + growth)
-        if self.travel > 0.5 * m.skin:
-            m.rebuild()
-            self.travel = 0.0
-
-    def scale(self, factor):
-        """Scale every radius by ``factor`` (array or scalar), keeping the density."""
-        p = self.model.particles
-        p.radius *= factor
-        p.mass *= factor**3
-        p.inertia *= factor**5
-        self.travel += float(np.max(np.abs(factor - 1.0) * p.radius))
+    def after_integrate(self, model):
+        if self.growth == 0.0:
+            return 0.0
+        p = model.particles
+        scale = 1.0 + self.growth
+        p.radius *= scale
+        p.mass *= scale**3
+        p.inertia *= scale**5
+        return abs(self.growth) * float(p.radius.max())
 
 
 def generate_packing(count=COUNT, box=BOX, r_min=R_MIN, r_max=R_MAX, seed=DEFAULT_SEED,
@@ -240,11 +227,11 @@ def generate_packing(count=COUNT, box=BOX, r_min=R_MIN, r_max=R_MAX, seed=DEFAUL
     laws = Laws(bond_modulus=SOFT_MODULUS, bond_ratio=1.0, radius_multiplier=1.0,
                 moment_factor=1.0, tan_friction=0.0, contact_modulus=SOFT_MODULUS,
                 contact_ratio=1.0, friction=0.0, damping=0.0)
+    loop = _Compaction()
     model = Model(particles, BondedPairs.install([], [], particles.gid, 1.0, 1.0), laws,
-                  walls=_box_walls(box, count), dt=1.0)
+                  walls=_box_walls(box, count), dt=1.0, boundaries=[loop])
     model.skin = 0.5 * r_min * CLOUD_RADIUS_FRACTION
     model.rebuild()
-    loop = _Compaction(model)
     # the critical step of the full-size packing (every ball touching): radii only grow
     full = Particles.from_spheres(pos, final, DENSITY)
     # the smallest ball has the smallest m / k (m ~ r^3, k ~ r); its stiffest spring is a
@@ -254,14 +241,17 @@ def generate_packing(count=COUNT, box=BOX, r_min=R_MIN, r_max=R_MAX, seed=DEFAUL
     model.dt = SAFETY * math.sqrt(m_min / (12.0 * k_wall))
     growth = (1.0 / CLOUD_RADIUS_FRACTION) ** (1.0 / growth_steps) - 1.0
     say(f"packing: {count} spheres, seed {seed}, dt {model.dt:.3g} s")
-    for _ in range(growth_steps):
-        loop.step(growth)
+    loop.growth = growth
+    model.step(growth_steps)
     # exact final radii (the product of the growth factors is off by rounding)
     p = model.particles
-    loop.scale(final / p.radius)
+    scale = final / p.radius
     p.radius[:] = final
-    for _ in range(relax_steps):
-        loop.step(0.0)
+    p.mass *= scale**3
+    p.inertia *= scale**5
+    model.rebuild()
+    loop.growth = 0.0
+    model.step(relax_steps)
     # servo the radii to the target stress (a small shrink: the packing jams below the
     # box's solid fraction, so at full size it is over-compressed)
     steps = growth_steps + relax_steps
@@ -271,17 +261,16 @@ def generate_packing(count=COUNT, box=BOX, r_min=R_MIN, r_max=R_MAX, seed=DEFAUL
         error = (target_stress - stress) / target_stress
         good = good + 1 if abs(error) < SERVO_TOLERANCE else 0
         strain = SERVO_GAIN * (target_stress - stress) / (SERVO_STIFFNESS * SOFT_MODULUS)
-        growth = (1.0 + strain) ** (1.0 / SERVO_EVERY) - 1.0
-        for _ in range(SERVO_EVERY):
-            loop.step(growth)
+        loop.growth = (1.0 + strain) ** (1.0 / SERVO_EVERY) - 1.0
+        model.step(SERVO_EVERY)
         servo_steps += SERVO_EVERY
         if servo_steps > MAX_SERVO_STEPS:
             raise SimulationError(f"packing: stress servo did not converge in {servo_steps} "
                                   f"steps (stress {stress:.3g} Pa, target "
                                   f"{target_stress:.3g} Pa)")
     steps += servo_steps
-    for _ in range(FINAL_STEPS):
-        loop.step(0.0)
+    loop.growth = 0.0
+    model.step(FINAL_STEPS)
     steps += FINAL_STEPS
     stress = contact_stress(p.pos, p.radius, box, SOFT_MODULUS)
     wall = _wall_stress(model, box)
