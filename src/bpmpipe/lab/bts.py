@@ -46,6 +46,7 @@ from bpmpipe.errors import InputError
 from bpmpipe.lab.curves import rows_to_curves
 from bpmpipe.lab.driver import Checkpoint, run_loading
 from bpmpipe.lab.harness import TestResult, build_model, run_record
+from bpmpipe.lab.stopping import PeakWatch
 
 #: breaks within this fraction of the radius from the loaded diametral plane count as
 #: "near the loaded diameter" (a uniform spread over the disc puts 31.5 % there)
@@ -132,6 +133,7 @@ class BtsLoading:
     counts."""
 
     test = "bts"
+    stop_rule = PeakWatch
     columns = ("step", "time", "displacement", "diametral_strain", "load",
                "tensile_stress", "breaks_tension", "breaks_shear")
 

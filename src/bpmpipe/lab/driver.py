@@ -3,7 +3,7 @@
 Each virtual test (UCS, Brazilian, triaxial) describes its loading stage as a
 *loading* object and :func:`run_loading` drives it: step the model by
 ``test.sample_every``, take one row of the curves, let the observer see the model, ask
-the stop rule (:class:`~bpmpipe.lab.stopping.PeakWatch`), print a status line every
+the test's stop rule (:mod:`bpmpipe.lab.stopping`), print a status line every
 ``test.progress_every`` steps and write a restart file every ``test.restart_every``
 loading steps.  A loading object has:
 
@@ -11,6 +11,8 @@ loading steps.  A loading object has:
     the test's name (``"ucs"``, ``"bts"``, ``"triaxial"``), written into restart files;
 ``columns``
     the names of a row's values;
+``stop_rule``
+    the stop rule's class (``from_params(params)``, ``update(load, strain, broken)``);
 ``sample(model)``
     one row (a tuple) at the model's current state;
 ``watched(row)``
@@ -35,16 +37,16 @@ import xarray as xr
 
 from bpmpipe.data.atomic import atomic_path
 from bpmpipe.data.jsonable import plain
-from bpmpipe.data.netcdf import load_netcdf
+from bpmpipe.data.netcdf import check_format, load_netcdf, netcdf_attrs
 from bpmpipe.dem.checkpoint import gather_state, model_from_state
 from bpmpipe.dem.model import Laws, Model
 from bpmpipe.errors import FileInputError
-from bpmpipe.lab.stopping import PeakWatch
+from bpmpipe.lab.stopping import STOP_RULES
 from bpmpipe.specimen.genesis import Specimen
 
 #: what a restart file says it is, and the layout version this code writes and reads
 RESTART_KIND = "bpmpipe restart"
-RESTART_VERSION = 2
+RESTART_VERSION = 1
 #: parameters that may differ between the interrupted and the resumed run (reporting
 #: and when to stop: a run stopped early by test.max_strain can be resumed further)
 MAY_CHANGE = ("test.progress_every", "test.restart_every", "test.max_strain",
@@ -67,9 +69,10 @@ class Checkpoint:
 
 @dataclass
 class Progress:
-    """Where a loading stage stands: its rows so far, its stop rule and its steps."""
+    """Where a loading stage stands: its rows so far, its stop rule (a
+    :mod:`~bpmpipe.lab.stopping` rule) and its steps."""
 
-    watch: PeakWatch
+    watch: object
     rows: list = field(default_factory=list)
     load_steps: int = 0
 
@@ -114,7 +117,7 @@ def run_loading(model, loading, params, progress=None, observer=None, checkpoint
         The rows of the whole loading stage.
     """
     if state is None:
-        state = Progress(PeakWatch.from_params(params))
+        state = Progress(loading.stop_rule.from_params(params))
     every = params["test.sample_every"]
     report_every = params["test.progress_every"]
     while True:
@@ -159,12 +162,11 @@ def save_restart(checkpoint, model, loading, state):
     ds = xr.Dataset(
         {**_variables("model_", arrays), **_variables("test_", own_arrays),
          **_variables("specimen_", spec), **_variables("loading_", {"rows": rows})},
-        attrs={"Conventions": "CF-1.10",
-               "kind": RESTART_KIND,
-               "format_version": RESTART_VERSION,
+        attrs={**netcdf_attrs(RESTART_KIND, RESTART_VERSION),
                "test": loading.test,
                "columns": " ".join(loading.columns),
                "progress_json": json.dumps({"load_steps": state.load_steps,
+                                            "stop_rule": type(state.watch).__name__,
                                             "peak": state.watch.peak,
                                             "strain_at_peak": state.watch.strain_at_peak}),
                "test_scalars_json": json.dumps(own_scalars),
@@ -192,13 +194,9 @@ def load_restart(path, params, test, domain=None):
         layout, or parameters that differ from the file's.
     """
     ds = load_netcdf(path, "restart file")
-    if ds.attrs.get("kind") != RESTART_KIND:
+    if "kind" not in ds.attrs:
         raise FileInputError("restart file", path, "not a bpmpipe restart file")
-    version = int(ds.attrs.get("format_version", 0))
-    if version != RESTART_VERSION:
-        raise FileInputError("restart file", path,
-                             f"layout version {version}, this bpmpipe reads version "
-                             f"{RESTART_VERSION}; resume with the bpmpipe that wrote it")
+    check_format(ds, path, "restart file", RESTART_KIND, RESTART_VERSION)
     if ds.attrs["test"] != test:
         raise FileInputError("restart file", path,
                              f"a restart of the {ds.attrs['test']} test, not of {test}")
@@ -217,7 +215,7 @@ def load_restart(path, params, test, domain=None):
 
     model = model_from_state(take("model_"), Laws.from_params(run_params), domain)
     saved = json.loads(ds.attrs["progress_json"])
-    watch = PeakWatch.from_params(run_params)
+    watch = STOP_RULES[saved["stop_rule"]].from_params(run_params)
     watch.peak, watch.strain_at_peak = saved["peak"], saved["strain_at_peak"]
     rows = [tuple(row) for row in take("loading_")["rows"]]
     progress = Progress(watch, rows, int(saved["load_steps"]))

@@ -1,4 +1,12 @@
-"""When a strain-controlled loading test has gone far enough past its peak."""
+"""When a strain-controlled loading test has gone far enough past its peak.
+
+Two stop rules with the same interface (``update(load, strain, broken)`` -> stop,
+``peak``, ``strain_at_peak``): :class:`PeakWatch`, for the Brazilian and triaxial
+tests, and :class:`PeakFraction`, the UCS test's (the load has fallen to a fraction of
+its peak, or the strain limit is reached).  The UCS test keeps its own because a brittle
+UCS curve always falls to the stop fraction, and the calibrated figures were measured
+with that rule.
+"""
 
 from dataclasses import dataclass
 
@@ -47,3 +55,31 @@ class PeakWatch:
             return False
         return (load < self.stop_fraction * self.peak
                 or strain - self.strain_at_peak > self.post_peak_strain * self.strain_at_peak)
+
+
+@dataclass
+class PeakFraction:
+    """Stops when the load falls below ``stop_fraction`` of the peak so far, or the
+    strain reaches ``max_strain`` (the UCS test's rule)."""
+
+    stop_fraction: float
+    max_strain: float
+    peak: float = 0.0
+    strain_at_peak: float = 0.0
+
+    @classmethod
+    def from_params(cls, params):
+        return cls(params["test.stop_fraction"], params["test.max_strain"])
+
+    def update(self, load, strain, broken):
+        """Record one sample; True when the test should stop (``broken`` is unused:
+        the interface is :class:`PeakWatch`'s)."""
+        if load > self.peak:
+            self.peak = load
+            self.strain_at_peak = strain
+        return (self.peak > 0.0 and load < self.stop_fraction * self.peak
+                or strain >= self.max_strain)
+
+
+#: the stop rules by name, as restart files record them
+STOP_RULES = {rule.__name__: rule for rule in (PeakWatch, PeakFraction)}

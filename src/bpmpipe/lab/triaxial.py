@@ -107,6 +107,7 @@ class TriaxialLoading:
     the measured radial stress, the deviator and the break counts."""
 
     test = "triaxial"
+    stop_rule = PeakWatch
     columns = ("step", "time", "axial_strain", "lateral_strain", "volumetric_strain",
                "axial_stress", "confining_stress", "deviator_stress", "breaks_tension",
                "breaks_shear")
@@ -233,7 +234,7 @@ def run_triaxial(specimen, params, progress=None, domain=None, restart=None, res
         model.step(params["test.relax_steps"])
         loading = TriaxialLoading.start(model, params, progress)
         # the consolidated state, where the loading starts, is the first row
-        state = Progress(PeakWatch.from_params(params), [loading.sample(model)])
+        state = Progress(loading.stop_rule.from_params(params), [loading.sample(model)])
     else:
         model, state = resume.model, resume.progress
         loading = TriaxialLoading.restore(model, resume.loading_state)

@@ -17,6 +17,7 @@ from bpmpipe.lab.curves import rows_to_curves
 from bpmpipe.lab.driver import Checkpoint, run_loading
 from bpmpipe.lab.harness import TestResult, build_model, run_record
 from bpmpipe.lab.measure import ucs_responses
+from bpmpipe.lab.stopping import PeakFraction
 
 #: lateral strain is measured on balls whose outer surface lies within this many
 #: largest radii of the specimen surface, in the middle half of its height
@@ -66,6 +67,7 @@ class UcsLoading:
     break counts."""
 
     test = "ucs"
+    stop_rule = PeakFraction
     columns = ("step", "time", "axial_strain", "lateral_strain", "axial_stress",
                "breaks_tension", "breaks_shear")
 
