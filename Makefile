@@ -48,9 +48,9 @@ test-slow: setup
 lint: setup
 	$(BIN)/ruff check src tests
 
+# the seeded benchmark packing is made once (results/bench/packing_10k.txt), then timed
 bench: setup
-	$(BIN)/python -m bpmpipe.bench_packing results/bench/packing_10k.txt
-	$(BIN)/bpmpipe bench --packing results/bench/packing_10k.txt --steps 2000 --json
+	$(BIN)/bpmpipe bench --steps 2000 --json
 
 clean:
 	rm -rf $(VENV) .numba_cache .pytest_cache

@@ -1,4 +1,4 @@
-"""The shared DEM benchmark (DESIGN §13; ../shared/bench/README.md).
+"""The shared DEM benchmark (docs/design.md §13; ../shared/bench/README.md).
 
 10,000 spheres from a packing file, every pair with centre distance < R_A + R_B bonded,
 two layers of balls at the ends driven towards each other, a fixed time step, and the

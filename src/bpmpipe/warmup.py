@@ -3,7 +3,7 @@
 numba compiles a kernel on first call and caches it (``cache=True``) under
 ``NUMBA_CACHE_DIR``.  Many processes compiling into one cache at the same moment (MPI
 ranks, parallel Snakemake jobs) race on the cache files, so the workflow and the MPI
-start-up warm the cache in one process first (DESIGN §6): this module runs a tiny bonded
+start-up warm the cache in one process first (docs/design.md §6): this module runs a tiny bonded
 model with platens and a tiny genesis cloud, which calls every kernel with the argument
 types the real runs use.
 """

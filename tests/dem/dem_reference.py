@@ -1,4 +1,4 @@
-"""A slow, plain-Python reference of one force evaluation, written from DESIGN §3 (not
+"""A slow, plain-Python reference of one force evaluation, written from docs/design.md §3 (not
 from the kernels): contact frame, relative motion of the two material points at the
 contact point, linear contact with Coulomb limit, linear parallel bond with its
 strength, and the resultant forces and moments about each centre.

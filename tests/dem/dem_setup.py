@@ -1,5 +1,5 @@
 """Shared set-ups of the DEM verification tests: default laws, two-particle models and
-the closed-form constants of DESIGN §3, written out by hand (not imported from src).
+the closed-form constants of docs/design.md §3, written out by hand (not imported from src).
 
 Conventions used by every test
 ------------------------------
@@ -42,7 +42,7 @@ def make_laws(**overrides):
 
 
 def bond_constants(laws, ra, rb):
-    """Section and stiffness of a parallel bond, from DESIGN §3."""
+    """Section and stiffness of a parallel bond, from docs/design.md §3."""
     rbar = laws.radius_multiplier * min(ra, rb)
     knb = laws.bond_modulus / (ra + rb)
     return SimpleNamespace(

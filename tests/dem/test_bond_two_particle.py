@@ -1,4 +1,4 @@
-"""Two-particle verification of the linear parallel bond (DESIGN §3; Potyondy & Cundall
+"""Two-particle verification of the linear parallel bond (docs/design.md §3; Potyondy & Cundall
 2004, eqs. 2-6) against closed forms.
 
 Every particle is driven (prescribed velocity and spin), so the relative motion is

@@ -1,4 +1,4 @@
-"""Unbonded linear contacts (DESIGN §3, Cundall & Strack 1979) against conservation
+"""Unbonded linear contacts (docs/design.md §3, Cundall & Strack 1979) against conservation
 laws and closed forms.  Damping is zero throughout.
 
 What is checked, and the tolerances

@@ -8,7 +8,7 @@ What is checked, and the tolerances
   ``k_rot = k_tran R^2 + max(k_n_bar I, k_s_bar J)``), rel 1e-12;
 * the estimate is below the true stability limit ``2 / omega_max`` of the central
   difference scheme, with ``omega_max`` from the eigenvalues of the pair's 12-DOF
-  linearised stiffness and mass matrices built from DESIGN §3; a free pair runs stably
+  linearised stiffness and mass matrices built from docs/design.md §3; a free pair runs stably
   at 0.97 of that limit and blows up at 1.03 of it (the sharp leapfrog bound);
 * at twice the true limit (about six times the estimate, which is conservative by a
   factor ~3 for a bonded pair) the run raises :class:`SimulationError` naming the
@@ -62,7 +62,7 @@ def _skew(n):
 
 
 def _true_limit(model):
-    """2 / omega_max of the linearised pair (DESIGN §3 bond, contact open)."""
+    """2 / omega_max of the linearised pair (docs/design.md §3 bond, contact open)."""
     p, law = model.particles, model.laws
     ra, rb = p.radius
     c = bond_constants(law, ra, rb)

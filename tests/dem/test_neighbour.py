@@ -15,7 +15,7 @@ What is checked, and the tolerances
   leaves the set between builds (as after a migration).
 * one force evaluation of a small random bonded packing (intact, broken and
   crack-gapped bonds, unbonded contacts), taken after 10 steps of history, equals a
-  plain-Python brute-force reference written from DESIGN §3 (:mod:`dem_reference`):
+  plain-Python brute-force reference written from docs/design.md §3 (:mod:`dem_reference`):
   forces, torques and every history array within 1e-10 of their largest magnitude
   (the only differences are summation order and the reference's exact rotation,
   whose deviation from the kernels' first-order turn is ``spin^3`` ~ 1e-18).

@@ -1,4 +1,4 @@
-"""The numba cache is warmed by one process before many start (DESIGN §6): after
+"""The numba cache is warmed by one process before many start (docs/design.md §6): after
 ``bpmpipe warmup`` in an empty cache, a genesis and a 2-rank UCS run add nothing to
 the cache, so no two processes ever compile into it at once."""
 

@@ -51,9 +51,11 @@ def _add_performance(sub):
     w.add_argument("--json", action="store_true", help="print {\"warmup_s\": seconds}")
     w.set_defaults(func=cmd_warmup)
 
-    b = sub.add_parser("bench", help="time the DEM on a packing file (DESIGN §13)")
-    b.add_argument("--packing", required=True, metavar="FILE",
-                   help="'x y z r' text file in metres (e.g. ../shared/bench/packing_10k.txt)")
+    b = sub.add_parser("bench", help="time the DEM on a packing file (docs/design.md §13)")
+    b.add_argument("--packing", metavar="FILE", default=None,
+                   help="'x y z r' text file in metres; default: the seeded 10,000-sphere "
+                        "packing of bpmpipe.bench_packing, made once as "
+                        "results/bench/packing_10k.txt")
     b.add_argument("--steps", type=int, default=2000, metavar="N",
                    help="timed steps after 10 warm-up steps (default 2000)")
     b.add_argument("--json", action="store_true", help="print the figures as one JSON object")

@@ -1,5 +1,5 @@
 """One netCDF file per virtual test: curves, break records, responses, every parameter
-and provenance (DESIGN §10).  Written atomically."""
+and provenance (docs/design.md §10).  Written atomically."""
 
 from __future__ import annotations
 

@@ -45,7 +45,7 @@ def bond_stiffness(modulus, inv_stiffness_ratio, inv_length):
 
 
 # dF_n = k_n A du_n, dF_s = -k_s A du_s, dM_t = -k_s J dtheta_t, dM_b = -k_n I dtheta_b
-# (Potyondy & Cundall 2004, eq. 5; with k_s J for the twist as DESIGN §3 notes).
+# (Potyondy & Cundall 2004, eq. 5; with k_s J for the twist as docs/design.md §3 notes).
 @njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
 def bond_increment(knb, ksb, area, inertia, polar, fn, fsx, fsy, fsz, mt, mbx, mby, mbz,
                    dun, dusx, dusy, dusz, dtt, dtbx, dtby, dtbz):

@@ -26,7 +26,7 @@ def bond_stresses(fn, fsx, fsy, fsz, mt, mbx, mby, mbz, inv_area, r_over_i, beta
 
 
 # tension if sigma >= sigma_c, else shear if tau >= c - sigma_n tan(phi)
-# (PFC linearpbond; DESIGN §3: compression, sigma_n < 0, raises the shear strength).
+# (PFC linearpbond; docs/design.md §3: compression, sigma_n < 0, raises the shear strength).
 @njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
 def break_mode(sigma, tau, sigma_n, tensile_strength, cohesion, tan_friction):
     """0 if the bond holds, else :data:`BREAK_TENSION` or :data:`BREAK_SHEAR`."""

@@ -16,7 +16,7 @@ from bpmpipe.dem.constants import PAIR_FASTMATH
 
 
 # k_n = E* * pi * r^2 / L, r = min(R_A, R_B), L = R_A + R_B  (Itasca, linear model,
-# deformability method; DESIGN §3). For a wall, r = L = R of the ball.
+# deformability method; docs/design.md §3). For a wall, r = L = R of the ball.
 @njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
 def normal_stiffness(modulus, ra, rb, inv_length):
     """Normal stiffness of a ball-ball contact from its effective modulus, given

@@ -1,6 +1,6 @@
 """Packing seeds of the design runs.
 
-Rule (DESIGN.md section 4, common random numbers): every factorial and axial run uses
+Rule (docs/design.md §7, common random numbers): every factorial and axial run uses
 the same packing, seed ``base_seed``, so that differences between design points are
 differences in the micro-parameters, not in the packing.  Centre replicate number j
 (j = 1, 2, ..., in table order) uses seed ``base_seed + j``: the centre replicates

@@ -1,4 +1,4 @@
-"""Virtual Brazilian (diametral compression) test (DESIGN §5).
+"""Virtual Brazilian (diametral compression) test (docs/design.md §5).
 
 A disc (axis along z, thickness t = height, diameter D) relaxes freely with the run's
 own stiffness, as in the UCS test; it is then loaded along x by two jaws closing at a
@@ -12,7 +12,7 @@ about 10 degrees of the rim at failure (ISRM 1978); a loading arc 2 alpha of abo
 degrees or more makes the crack start at the centre of the disc, where the formula's
 stress acts (Wang et al. 2004, the flattened Brazilian disc).  Over a 20 degree arc
 Hondros's (1959) solution for a uniform pressure puts the centre stress 3.5 % below
-2F / (pi D t); the formula is reported as DESIGN §5 defines it.
+2F / (pi D t); the formula is reported as docs/design.md §5 defines it.
 
 Why not platens or curved walls touching the balls: on a disc of spheres at
 calibration resolutions (10 to 20 balls across) a wall touches one or two rim balls,

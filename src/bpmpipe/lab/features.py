@@ -196,7 +196,7 @@ def post_peak(strain, stress, peak_index):
 def break_onset(stress, breaks, peak_index):
     """Model-only crack initiation: the stress at which the cumulative bond breaks
     first reach :data:`BREAK_ONSET_FRACTION` of those at the peak (the "first
-    significant bond breaks" of DESIGN §5; a convention of this project, no literature
+    significant bond breaks" of docs/design.md §5; a convention of this project, no literature
     definition is claimed).  NaN if no bond broke before the peak."""
     at_peak = breaks[peak_index]
     if at_peak <= 0:

@@ -1,4 +1,4 @@
-"""Responses read off a uniaxial stress-strain curve (DESIGN §5).
+"""Responses read off a uniaxial stress-strain curve (docs/design.md §5).
 
 Definitions follow the ISRM suggested method for the deformability of rock in uniaxial
 compression (Bieniawski & Bernede 1979, ISRM SM): the tangent Young's modulus is the

@@ -1,4 +1,4 @@
-"""Virtual triaxial compression test (DESIGN §5).
+"""Virtual triaxial compression test (docs/design.md §5).
 
 Stages, as in PFC's triaxial test (Potyondy & Cundall 2004, section 3.3):
 

@@ -1,4 +1,4 @@
-"""Virtual uniaxial compression test (DESIGN §5).
+"""Virtual uniaxial compression test (docs/design.md §5).
 
 Stages: the vessel of genesis is gone, so the bonded specimen first relaxes freely
 with the run's own bond and contact stiffness; two frictionless (by default) platens

@@ -1,4 +1,4 @@
-"""MPI domain decomposition of a :class:`bpmpipe.dem.model.Model` (DESIGN §6).
+"""MPI domain decomposition of a :class:`bpmpipe.dem.model.Model` (docs/design.md §6).
 
 Ownership changes only at neighbour-list rebuilds (as in LAMMPS): between rebuilds a
 particle moves less than half the skin, so ghosts chosen within the cutoff plus skin of
