@@ -4,7 +4,7 @@
 #
 #   make run      = .venv/bin/python -m bpmpipe.campaign run    (default campaign)
 #   make run-ci   = .venv/bin/python -m bpmpipe.campaign run --workflow-profile profiles/ci
-#   .venv/bin/snakemake --workflow-profile profiles/slurm   # on a SLURM cluster
+#   .venv/bin/python -m bpmpipe.campaign run --workflow-profile profiles/slurm  # SLURM
 #   .venv/bin/snakemake --report results/<campaign>/snakemake-report.html
 # `bpmpipe.campaign run` runs Snakemake with these arguments under a lock of its own: a
 # second campaign started in this folder is refused, and after a kill the same command

@@ -1,9 +1,12 @@
 # SLURM profile (snakemake-executor-plugin-slurm): each simulation is one SLURM job.
-#   .venv/bin/snakemake --workflow-profile profiles/slurm
+#   .venv/bin/python -m bpmpipe.campaign run --workflow-profile profiles/slurm
+# (the campaign launcher, as make run: one campaign per folder, resumes after a kill)
 # Settings measured on this machine class (../shared/notes/snakemake-slurm.md):
 # - rules with an `mpi` resource are submitted as `sbatch --ntasks={tasks}` and their
 #   command starts MPI itself (`bpmpipe simulate` runs `{mpi} -n {tasks} bpmpipe ucs`);
-# - CPUs requested are threads x tasks, so the MPI rules ask for 1 CPU per task;
+# - CPUs requested are threads x tasks, so the MPI rules ask for 1 CPU per task (their
+#   `threads: run.ranks` is for local runs, jobs x ranks <= cores; cpus_per_task below
+#   takes its place here);
 # - without slurmdbd sacct never reports completion: poll with squeue;
 # - bookkeeping rules (config, design, collect, fit, optimize, report) are `localrules`
 #   in the Snakefile and run on the submitting host.
