@@ -205,7 +205,7 @@ def test_malformed_yaml_and_missing_file(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("format: [unclosed\n")
     reject(bad, bad, "not valid YAML")
-    reject(tmp_path / "none.yaml", "none.yaml", "no such file")
+    reject(tmp_path / "none.yaml", "none.yaml", "No such file")
 
 
 def test_lab_show_of_a_bad_file_exits_2_with_one_line(tmp_path, monkeypatch, capsys):

@@ -83,10 +83,6 @@ class BondedPairs:
         """Pairs of several BondedPairs, one after the other."""
         return cls(*(np.concatenate([getattr(part, f) for part in parts]) for f in FIELDS))
 
-    @property
-    def intact_count(self):
-        return int(np.count_nonzero(self.state == BOND_INTACT))
-
     def partners(self, n):
         """CSR of each particle's bonded partners (local indices), for the neighbour
         search to skip pairs that this list already evaluates."""

@@ -108,9 +108,6 @@ class SerialDomain:
     size = 1
     rank = 0
 
-    def owned_count(self, model):
-        return model.particles.count
-
     def update_ghosts(self, model):
         """Nothing to refresh: there are no ghosts."""
 

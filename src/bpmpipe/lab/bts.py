@@ -37,16 +37,20 @@ toughness of brittle rocks. Int. J. Rock Mech. Min. Sci. 41, 245-253.
 """
 
 import math
+import os
 import time
+from collections.abc import Callable
 
 import numpy as np
 
 from bpmpipe.dem.constants import BREAK_TENSION
+from bpmpipe.dem.model import Model
 from bpmpipe.errors import InputError
 from bpmpipe.lab.curves import rows_to_curves
-from bpmpipe.lab.driver import Checkpoint, run_loading
+from bpmpipe.lab.driver import Checkpoint, Restart, run_loading
 from bpmpipe.lab.harness import TestResult, build_model, run_record
 from bpmpipe.lab.stopping import PeakWatch
+from bpmpipe.specimen.genesis import Specimen
 
 #: breaks within this fraction of the radius from the loaded diametral plane count as
 #: "near the loaded diameter" (a uniform spread over the disc puts 31.5 % there)
@@ -201,8 +205,10 @@ class BtsLoading:
                    state["loading_start"], state["diameter"], state["thickness"])
 
 
-def run_bts(specimen, params, progress=None, domain=None, restart=None, resume=None,
-            observer=None):
+def run_bts(specimen: Specimen, params: dict, progress: Callable[[str], None] | None = None,
+            domain=None, restart: str | os.PathLike | None = None,
+            resume: Restart | None = None,
+            observer: Callable[[Model], None] | None = None) -> TestResult:
     """Run a virtual Brazilian test.
 
     Parameters

@@ -42,6 +42,7 @@ import yaml
 
 from bpmpipe.data.atomic import atomic_path, write_text_atomic
 from bpmpipe.data.jsonable import plain
+from bpmpipe.data.yamlio import load_yaml
 from bpmpipe.errors import FileInputError
 
 FORMAT = "bpmpipe-lab/1"
@@ -310,13 +311,9 @@ def read_labdata(path):
     """
     path = Path(path)
     try:
-        tree = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise FileInputError("lab data", path, "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
+        tree = load_yaml(path, "lab data")
+    except UnicodeDecodeError as exc:
         raise FileInputError("lab data", path, f"unreadable ({exc})") from None
-    except yaml.YAMLError as exc:
-        raise FileInputError("lab data", path, f"not valid YAML ({exc})") from None
     if not isinstance(tree, dict):
         _fail(path, "top level", "must be a mapping (format, rock, units, specimens)")
     _check_schema(tree, path)

@@ -20,18 +20,22 @@ data give them.
 """
 
 import math
+import os
 import time
+from collections.abc import Callable
 
 import numpy as np
 
+from bpmpipe.dem.model import Model
 from bpmpipe.dem.servo_wall import PlatenServo, ServoCylinder
 from bpmpipe.dem.walls import PlanarWalls
 from bpmpipe.errors import InputError, SimulationError
 from bpmpipe.lab.curves import rows_to_curves
-from bpmpipe.lab.driver import Checkpoint, Progress, run_loading
+from bpmpipe.lab.driver import Checkpoint, Progress, Restart, run_loading
 from bpmpipe.lab.features import curve_features
 from bpmpipe.lab.harness import TestResult, build_model, run_record
 from bpmpipe.lab.stopping import PeakWatch
+from bpmpipe.specimen.genesis import Specimen
 
 #: servo walls move at most this fraction of the smallest radius per step: fast enough to
 #: push in the few balls that stand proud of the relaxed surface and to follow the
@@ -185,8 +189,10 @@ class TriaxialLoading:
                    int(state["consolidation_steps"]))
 
 
-def run_triaxial(specimen, params, progress=None, domain=None, restart=None, resume=None,
-                 observer=None):
+def run_triaxial(specimen: Specimen, params: dict, progress: Callable[[str], None] | None = None,
+                 domain=None, restart: str | os.PathLike | None = None,
+                 resume: Restart | None = None,
+                 observer: Callable[[Model], None] | None = None) -> TestResult:
     """Run a virtual triaxial test at the confining stress ``test.confining_stress``.
 
     Parameters

@@ -7,17 +7,21 @@ step until the stress has fallen below a fraction of the peak.
 """
 
 import math
+import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from bpmpipe.dem.model import Model
 from bpmpipe.dem.walls import PlanarWalls
 from bpmpipe.lab.curves import rows_to_curves
-from bpmpipe.lab.driver import Checkpoint, run_loading
+from bpmpipe.lab.driver import Checkpoint, Restart, run_loading
 from bpmpipe.lab.harness import TestResult, build_model, run_record
 from bpmpipe.lab.measure import ucs_responses
 from bpmpipe.lab.stopping import PeakFraction
+from bpmpipe.specimen.genesis import Specimen
 
 #: lateral strain is measured on balls whose outer surface lies within this many
 #: largest radii of the specimen surface, in the middle half of its height
@@ -124,8 +128,10 @@ class UcsLoading:
         return cls(state["height0"], state["area0"], gauge)
 
 
-def run_ucs(specimen, params, progress=None, domain=None, restart=None, resume=None,
-            observer=None):
+def run_ucs(specimen: Specimen, params: dict, progress: Callable[[str], None] | None = None,
+            domain=None, restart: str | os.PathLike | None = None,
+            resume: Restart | None = None,
+            observer: Callable[[Model], None] | None = None) -> TestResult:
     """Run a virtual UCS test.
 
     Parameters

@@ -76,9 +76,6 @@ class MpiDomain:
         """Concatenate an array over ranks in rank order, on every rank."""
         return np.concatenate(self.comm.allgather(np.asarray(values)))
 
-    def owned_count(self, model):
-        return model.n_owned
-
     # --- per-step ghost refresh --------------------------------------------------------
     def update_ghosts(self, model):
         """Copy positions, velocities and spins of owned particles into their ghosts."""

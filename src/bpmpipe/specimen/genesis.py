@@ -16,6 +16,7 @@ test (see :mod:`bpmpipe.lab.ucs`), because that relaxation depends on the bond m
 """
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -232,7 +233,7 @@ def _largest_bonded_cluster(pos, radius, bond_a, bond_b):
             int(n - keep.sum()))
 
 
-def make_specimen(params, progress=None):
+def make_specimen(params: dict, progress: Callable[[str], None] | None = None) -> Specimen:
     """Pack and bond a specimen.
 
     Parameters
