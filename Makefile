@@ -8,7 +8,7 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 # one BLAS thread per process: runs and ranks are the parallelism (threads only contend)
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: setup run run-ci run-ucs figures test test-slow lint bench clean
+.PHONY: setup run run-ci run-ucs figures test test-slow lint bench bench-lammps clean
 
 setup: $(STAMP)
 
@@ -51,6 +51,12 @@ lint: setup
 # the seeded benchmark packing is made once (results/bench/packing_10k.txt), then timed
 bench: setup
 	$(BIN)/bpmpipe bench --steps 2000 --json
+
+# the same benchmark in LAMMPS's BPM package, timed alternately with bpmpipe's in one run
+# (the optional extra `bench`: the PyPI lammps build)
+bench-lammps: setup
+	$(BIN)/python -m pip install --quiet -e '.[bench]'
+	$(BIN)/python -m bpmpipe.bench_lammps --steps 2000 --repeats 3 --json
 
 clean:
 	rm -rf $(VENV) .numba_cache .pytest_cache
