@@ -123,6 +123,14 @@ class SerialDomain:
     def sum(self, value):
         return value
 
+    def exact_sum(self, values):
+        """Exactly rounded sum of ``values`` (an array) over every rank, or a list of
+        such sums for a list of arrays: ``math.fsum``, which does not depend on the
+        order, so it has the bits of ``MpiDomain.exact_sum`` on any number of ranks."""
+        if isinstance(values, list):
+            return [math.fsum(v) for v in values]
+        return math.fsum(values)
+
     def gather(self, values):
         """Concatenate an array over ranks (here: the array itself)."""
         return values

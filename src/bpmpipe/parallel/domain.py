@@ -19,6 +19,7 @@ import numpy as np
 from mpi4py import MPI
 
 from bpmpipe.dem.bonds import FIELDS, BondedPairs
+from bpmpipe.dem.exact_sum import partials
 from bpmpipe.dem.neighbour import ContactList, pair_keys
 from bpmpipe.dem.state import Particles
 from bpmpipe.parallel.decomposition import (
@@ -75,6 +76,29 @@ class MpiDomain:
     def gather(self, values):
         """Concatenate an array over ranks in rank order, on every rank."""
         return np.concatenate(self.comm.allgather(np.asarray(values)))
+
+    def exact_sum(self, values):
+        """Exactly rounded sum of ``values`` (an array, this rank's part) over every
+        rank, the same on every rank; or a list of such sums for a list of arrays, in
+        one exchange.
+
+        Each rank sends the expansion of its values (:mod:`bpmpipe.dem.exact_sum`: a few
+        floats whose exact sum is that of the values) and ``math.fsum`` of all ranks'
+        expansions is exactly rounded, so the result does not depend on which rank
+        holds which value: it equals ``SerialDomain.exact_sum`` of all of them.  One
+        ``allgather`` however many sums.
+        """
+        many = isinstance(values, list)
+        mine = [partials(v) for v in (values if many else [values])]
+        every = self.comm.allgather(mine)
+        sums = [math.fsum(np.concatenate([rank[i] for rank in every]))
+                for i in range(len(mine))]
+        return sums if many else sums[0]
+
+    def fresh(self):
+        """A new domain on the same communicator and requested decomposition, for
+        another model (a domain keeps the ghost lists of the model it distributed)."""
+        return MpiDomain(self.comm, self.requested_dims)
 
     # --- per-step ghost refresh --------------------------------------------------------
     def update_ghosts(self, model):
