@@ -1,7 +1,8 @@
-"""The virtual triaxial test: the servo law and the cylindrical wall kernel, sigma_3
-held within 2 % during loading, peak strength rising with sigma_3, the failure
-envelope recovering c, phi and m_i exactly from points on it, and the ``triaxial`` and
-``envelope`` commands."""
+"""The virtual triaxial test: the servo law and the cylindrical wall kernel, the exact
+sums the servos act on, sigma_3 held within 2 % during loading, peak strength rising
+with sigma_3, the failure envelope recovering c, phi and m_i exactly from points on it,
+and the ``triaxial`` and ``envelope`` commands.  (2 and 3 ranks against serial:
+tests/parallel/test_triaxial_under_mpi.py.)"""
 
 import contextlib
 import io
@@ -17,8 +18,10 @@ from lab_cli import run_cli
 from bpmpipe import params
 from bpmpipe.data.runfile import read_run
 from bpmpipe.dem.contact_law import wall_normal_stiffness
-from bpmpipe.dem.servo_wall import ServoCylinder, servo_speed
-from bpmpipe.dem.walls import cylinder_wall_contacts
+from bpmpipe.dem.exact_sum import MAX_COMPONENTS, partials
+from bpmpipe.dem.model import SerialDomain
+from bpmpipe.dem.servo_wall import PlatenServo, ServoCylinder, servo_speed
+from bpmpipe.dem.walls import PlanarWalls, cylinder_wall_contacts, cylinder_wall_pass
 from bpmpipe.errors import InputError
 from bpmpipe.lab.envelope import fit_envelope
 from bpmpipe.lab.harness import build_model
@@ -52,6 +55,41 @@ def test_cylinder_wall_pushes_an_overlapping_ball_to_the_axis():
     np.testing.assert_array_equal(force[1], 0.0)
 
 
+def test_the_servo_pass_skips_ghosts_and_keeps_its_totals_exact():
+    pos = np.array([[0.0098, 0.0, 0.0], [0.0, -0.0099, 0.0], [0.0, 0.002, 0.0],
+                    [-0.0099, 0.0, 0.0]])
+    radius = np.full(4, 0.0005)
+    force, reference = np.zeros((4, 3)), np.zeros((4, 3))
+    total, stiffness = cylinder_wall_contacts(0.0, 0.0, 0.01, pos, radius, reference, 6e10)
+    scratch = np.empty((2, MAX_COMPONENTS))
+    # the last ball is a ghost: its owner pushes it
+    nf, nk = cylinder_wall_pass(0.0, 0.0, 0.01, pos, radius, force, 6e10, 3, scratch[0],
+                                scratch[1])
+    np.testing.assert_array_equal(force[:3], reference[:3])
+    np.testing.assert_array_equal(force[3], 0.0)
+    k = wall_normal_stiffness(6e10, 0.0005)
+    # the radial forces of the two owned balls on the wall, one along -x, one along +y
+    fn = [-reference[0, 0], reference[1, 1]]
+    assert fn == pytest.approx([k * 0.0003, k * 0.0004])
+    assert math.fsum(scratch[0, :nf]) == math.fsum(fn)
+    assert math.fsum(scratch[1, :nk]) == 2 * k
+    assert total > math.fsum(scratch[0, :nf]) and stiffness == 3 * k
+
+
+@settings(max_examples=100, deadline=None)
+@given(values=st.lists(st.floats(-1e30, 1e30), max_size=60),
+       cuts=st.lists(st.integers(0, 60), max_size=4), reverse=st.booleans())
+def test_exact_sums_do_not_depend_on_how_the_values_are_split(values, cuts, reverse):
+    """What the ranks do: each sends the expansion of its part, and fsum of all the
+    expansions in any order is fsum of all the values (and SerialDomain's sum)."""
+    values = np.asarray(values, float)
+    parts = [partials(part) for part in np.split(values, sorted(set(cuts)))]
+    joined = np.concatenate((parts[::-1] if reverse else parts) + [np.zeros(0)])
+    assert math.fsum(joined) == math.fsum(values) == SerialDomain().exact_sum(values)
+    assert all(len(part) <= len(values) + 1 for part in parts)
+    assert SerialDomain().exact_sum([values, joined]) == [math.fsum(values)] * 2
+
+
 @pytest.fixture(scope="module")
 def cylinder():
     return make_specimen(params.resolve(CYLINDER))
@@ -69,6 +107,27 @@ def test_the_time_step_covers_the_cylinder_contacts(cylinder):
     assert model.dt < before
     with pytest.raises(InputError, match="test.timestep"):
         fit_timestep(model, 0.8, fixed=model.critical_dt)
+
+
+def test_the_platen_servo_acts_on_the_exact_platen_forces(cylinder):
+    """Its forces are Model.wall_forces (the bits the consolidation check reads)."""
+    p = params.resolve(CYLINDER)
+    model = build_model(cylinder, p)
+    bottom, top = model.extent(2)
+    model.walls = PlanarWalls.create([[0.0, 0.0, bottom], [0.0, 0.0, top]],
+                                     [[0, 0, 1], [0, 0, -1]], np.zeros((2, 3)), 0.0,
+                                     model.particles.count)
+    model.rebuild()
+    wall = ServoCylinder(centre=np.zeros(2), radius=float(
+        (np.hypot(cylinder.position[:, 0], cylinder.position[:, 1]) + cylinder.radius).max()),
+        target=5e6, gain=0.8, max_speed=1e-3)
+    servo = PlatenServo(wall, 5e6, 0.8, 1e-3)
+    model.add_boundary(wall)
+    model.add_boundary(servo)
+    model.step(300)
+    np.testing.assert_array_equal(servo.force, model.wall_forces())
+    assert (servo.force[:, 2] != 0.0).all() and (servo.stiffness > 0.0).all()
+    assert wall.force > 0.0 and wall.stiffness > 0.0
 
 
 def test_a_disc_is_refused():

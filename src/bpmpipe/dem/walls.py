@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit
 
 from bpmpipe.dem.contact_law import linear_contact, wall_normal_stiffness
+from bpmpipe.dem.exact_sum import grow_expansion
 from bpmpipe.dem.frame import carry_into_plane
 
 
@@ -170,3 +171,32 @@ def cylinder_wall_contacts(centre_x, centre_y, wall_radius, pos, radius, force,
         total += fn
         stiffness += kn
     return total, stiffness
+
+
+@njit(cache=True)
+def cylinder_wall_pass(centre_x, centre_y, wall_radius, pos, radius, force, contact_modulus,
+                       n_owned, force_partials, stiffness_partials):
+    """:func:`cylinder_wall_contacts` for the owned balls of a rank (the first
+    ``n_owned``; a ghost is pushed by the rank that owns it), with its totals kept
+    exactly: the radial force on the wall (N, outward positive) and the summed normal
+    stiffness of its contacts (N/m) are added to the expansions ``force_partials`` and
+    ``stiffness_partials`` (:mod:`bpmpipe.dem.exact_sum`, each with room for
+    ``MAX_COMPONENTS``), whose lengths are returned.  The domain's ``exact_sum`` of them
+    is the same total on any number of ranks.
+    """
+    nf = 0
+    nk = 0
+    for p in range(n_owned):
+        dx = pos[p, 0] - centre_x
+        dy = pos[p, 1] - centre_y
+        rho = math.sqrt(dx * dx + dy * dy)
+        overlap = rho + radius[p] - wall_radius
+        if overlap <= 0.0 or rho == 0.0:
+            continue
+        kn = wall_normal_stiffness(contact_modulus, radius[p])
+        fn = kn * overlap
+        force[p, 0] -= fn * dx / rho
+        force[p, 1] -= fn * dy / rho
+        nf = grow_expansion(force_partials, nf, fn)
+        nk = grow_expansion(stiffness_partials, nk, kn)
+    return nf, nk
