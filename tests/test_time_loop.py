@@ -81,7 +81,7 @@ class Recorder(Boundary):
 def lone_ball_model():
     p = Particles.from_spheres(np.zeros((1, 3)), np.array([1e-3]), 2650.0)
     laws = Laws(1e9, 2.5, 1.0, 1.0, 0.5, 1e9, 2.5, 0.5, 0.0)
-    return Model(p, BondedPairs.install([], [], p.gid, 1e6, 1e6), laws, dt=1e-6)
+    return Model(p, BondedPairs.install([], [], p.pos, p.radius, p.gid, 1e6, 1e6), laws, dt=1e-6)
 
 
 def test_boundaries_act_in_order_each_step_and_their_forces_move_the_particles():

@@ -56,7 +56,8 @@ def bench_model(pos, radius, domain=None):
     b = BENCH
     particles = Particles.from_spheres(pos, radius, b["density"])
     a, c = pairs_within_gap(pos, radius, 0.0)
-    bonds = BondedPairs.install(a, c, particles.gid, b["strength"], b["strength"])
+    bonds = BondedPairs.install(a, c, particles.pos, particles.radius, particles.gid,
+                                b["strength"], b["strength"])
     low = pos[:, 2] - radius
     high = pos[:, 2] + radius
     if len(radius):

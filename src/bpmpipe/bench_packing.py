@@ -228,7 +228,9 @@ def generate_packing(count=COUNT, box=BOX, r_min=R_MIN, r_max=R_MAX, seed=DEFAUL
                 moment_factor=1.0, tan_friction=0.0, contact_modulus=SOFT_MODULUS,
                 contact_ratio=1.0, friction=0.0, damping=0.0)
     loop = _Compaction()
-    model = Model(particles, BondedPairs.install([], [], particles.gid, 1.0, 1.0), laws,
+    nothing = BondedPairs.install([], [], particles.pos, particles.radius, particles.gid, 1.0,
+                                  1.0)
+    model = Model(particles, nothing, laws,
                   walls=_box_walls(box, count), dt=1.0, boundaries=[loop])
     model.skin = 0.5 * r_min * CLOUD_RADIUS_FRACTION
     model.rebuild()

@@ -96,10 +96,18 @@ SPECS = {
     ),
     "specimen.seed": Spec(1, "", "packing seed", low=0, low_open=False, kind=int),
     # --- virtual UCS test
-    "test.strain_per_step": _pos(1.0e-7, "1", "axial strain imposed per time step (both platens)"),
-    "test.timestep_safety": Spec(0.8, "1", "time step = safety * critical estimate", low=0.0,
-                                 high=1.0, high_open=False),
-    "test.timestep": _pos(None, "s", "fixed time step; null = safety * critical", nullable=True),
+    "test.strain_per_transit": _pos(
+        3.3e-5, "1", "loading rate: strain imposed while a P-wave crosses the specimen "
+        "(height, or the disc's diameter) once, t_p = length * sqrt(density / "
+        "bond.effective_modulus); independent of the time step"),
+    "test.strain_per_step": _pos(None, "1", "expert override of the loading rate: strain "
+                                 "per time step; null = from test.strain_per_transit",
+                                 nullable=True),
+    "test.timestep_safety": Spec(0.8, "1", "time step = safety * the stability limit "
+                                 "2 / (omega_max sqrt(1 + damping)) of the packing",
+                                 low=0.0, high=1.0, high_open=False),
+    "test.timestep": _pos(None, "s", "fixed time step; null = safety * stability limit",
+                          nullable=True),
     "test.stop_fraction": Spec(0.7, "1", "stop when post-peak stress < fraction * peak",
                                low=0.0, high=1.0),
     "test.max_strain": _pos(0.05, "1", "stop at this axial strain whatever happens"),

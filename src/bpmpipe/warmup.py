@@ -30,7 +30,7 @@ def warm_kernels():
     radius = np.full(len(pos), r)
     p = Particles.from_spheres(pos, radius, 2650.0)
     a, b = pairs_within_gap(pos, radius, 0.01 * r)
-    bonds = BondedPairs.install(a[:-1], b[:-1], p.gid, 1e6, 1e6)
+    bonds = BondedPairs.install(a[:-1], b[:-1], p.pos, p.radius, p.gid, 1e6, 1e6)
     walls = PlanarWalls.create([[0, 0, -r], [0, 0, 3 * r]], [[0, 0, 1], [0, 0, -1]],
                                [[0, 0, 0.01], [0, 0, -0.01]], 0.1, p.count)
     laws = Laws(1e9, 2.5, 1.0, 1.0, 0.5, 1e9, 2.5, 0.5, 0.7)

@@ -1,7 +1,13 @@
-"""A slow, plain-Python reference of one force evaluation, written from docs/design.md §3 (not
-from the kernels): contact frame, relative motion of the two material points at the
+"""A slow, plain-Python reference of one force evaluation, written from docs/design.md §3
+(not from the kernels): contact frame, relative motion of the two material points at the
 contact point, linear contact with Coulomb limit, linear parallel bond with its
 strength, and the resultant forces and moments about each centre.
+
+A bonded pair's tangential increment is the displacement, over the last step, of the
+material point of B at the contact relative to A's: the centres moved by v dt and each
+sphere turned by omega dt (an exact rotation here, scipy's); its normal force is
+k_n A (gap - rest gap).  An unbonded contact's increment is the relative velocity of the
+contact point times dt.
 
 History vectors are carried into the new contact plane by removing their normal
 component and restoring their magnitude, and then turned about n by the pair's mean
@@ -13,6 +19,7 @@ the spins of the test (``spin`` < 1e-5).
 import math
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from bpmpipe.dem.constants import BOND_BROKEN, BOND_INTACT, BREAK_SHEAR, BREAK_TENSION
 
@@ -47,6 +54,21 @@ def frame(a, b, pos, vel, angvel, radius, dt):
     return n, gap, xc, du_n, du_s, dth_t, dth_b, spin
 
 
+def bond_shear_increment(a, b, pos, vel, angvel, radius, dt, n):
+    """Tangential relative displacement of the two material points at a bond's contact
+    over the last step."""
+    old = (pos[b] - vel[b] * dt) - (pos[a] - vel[a] * dt)
+    length = math.sqrt(float(old @ old))
+    u = old / length
+    old_gap = length - radius[a] - radius[b]
+    arm_a = radius[a] + 0.5 * old_gap
+    arm_b = radius[b] + 0.5 * old_gap
+    turn_a = Rotation.from_rotvec(angvel[a] * dt).apply(u) - u
+    turn_b = Rotation.from_rotvec(angvel[b] * dt).apply(u) - u
+    du = (vel[b] * dt - arm_b * turn_b) - (vel[a] * dt + arm_a * turn_a)
+    return du - float(du @ n) * n
+
+
 def linear_contact(overlap, kn, ks, mu, history, du_s):
     """Normal force magnitude (compression positive) and shear force on B."""
     fn = kn * overlap
@@ -61,7 +83,7 @@ def reference_step(snap, laws, dt):
     """Forces, torques and updated histories of one evaluation of ``snap``.
 
     ``snap`` holds copies of: pos, vel, angvel, radius, gid; bond arrays bi, bj, state,
-    fn, fs, mt, mb, contact_fs, tensile, cohesion, crack_gap; and ``history``, a dict
+    fn, fs, mt, mb, contact_fs, tensile, cohesion, crack_gap, rest_gap; and ``history``, a dict
     {(gid_a, gid_b): shear force} of the unbonded contacts' stored shear forces.
     Unbonded contacts are found by brute force over all pairs.
     """
@@ -91,6 +113,7 @@ def reference_step(snap, laws, dt):
         bonded.add((min(a, b), max(a, b)))
         n, gap, xc, du_n, du_s, dth_t, dth_b, spin = frame(a, b, pos, vel, angvel, radius,
                                                            dt)
+        du_s = bond_shear_increment(a, b, pos, vel, angvel, radius, dt, n)
         f = np.zeros(3)
         moment = np.zeros(3)
         if out["state"][k] == BOND_INTACT:
@@ -101,7 +124,7 @@ def reference_step(snap, laws, dt):
             polar = math.pi * rbar**4 / 2.0
             knb = laws.bond_modulus / (ra + rb)
             ksb = knb / laws.bond_ratio
-            fn = snap["fn"][k] + knb * area * du_n
+            fn = knb * area * (gap - snap["rest_gap"][k])
             fs = carry(snap["fs"][k], n, spin) - ksb * area * du_s
             mt = snap["mt"][k] - ksb * polar * dth_t
             mb = carry(snap["mb"][k], n, spin) - knb * inertia * dth_b

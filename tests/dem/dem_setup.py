@@ -78,7 +78,8 @@ def bonded_pair(gap=0.0, radii=(R, R), tensile=STRONG, cohesion=STRONG, dt=1.0e-
                                DENSITY)
     if driven:
         p.driven[:] = 1
-    b = BondedPairs.install([0], [1], p.gid, tensile_strength=tensile, cohesion=cohesion)
+    b = BondedPairs.install([0], [1], p.pos, p.radius, p.gid, tensile_strength=tensile,
+                            cohesion=cohesion)
     return Model(p, b, laws if laws is not None else make_laws(), dt=dt)
 
 
@@ -87,7 +88,7 @@ def unbonded(pos, radii, dt, laws=None, walls=None, driven=False):
     p = Particles.from_spheres(pos, radii, DENSITY)
     if driven:
         p.driven[:] = 1
-    b = BondedPairs.install([], [], p.gid, tensile_strength=1.0, cohesion=1.0)
+    b = BondedPairs.install([], [], p.pos, p.radius, p.gid, tensile_strength=1.0, cohesion=1.0)
     return Model(p, b, laws if laws is not None else make_laws(), walls=walls, dt=dt)
 
 

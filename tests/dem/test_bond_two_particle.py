@@ -46,6 +46,7 @@ from dem_setup import (
     gap_of,
     make_laws,
 )
+from scipy.spatial.transform import Rotation
 
 from bpmpipe.dem.constants import BOND_BROKEN, BOND_INTACT, BREAK_SHEAR, BREAK_TENSION
 
@@ -61,7 +62,9 @@ def test_pull_apart_normal_force_and_tensile_break():
     p, b = m.particles, m.bonds
     p.vel[1, 0] = speed
     delta_break = sigma_c * (2 * R) / laws.bond_modulus        # sigma_c L / E
-    n_break = first_step_at_or_above(delta_break / (speed * DT))
+    # step n evaluates the bond at the gap of n - 1 moves (its force is total,
+    # F_n = k_n A (gap - rest gap); the centres move after the evaluation)
+    n_break = 1 + first_step_at_or_above(delta_break / (speed * DT))
 
     done = 0
     for n in (1, 7, 100, 1000, n_break - 1):
@@ -69,7 +72,9 @@ def test_pull_apart_normal_force_and_tensile_break():
         done = n
         delta = gap_of(m)
         assert delta == pytest.approx(n * speed * DT, rel=1e-9)
-        assert b.fn[0] == pytest.approx(c.knb * c.area * delta, rel=1e-9)
+        evaluated = delta - speed * DT
+        assert b.fn[0] == pytest.approx(c.knb * c.area * evaluated, rel=1e-9,
+                                        abs=1e-9 * c.knb * c.area * speed * DT)
         assert b.state[0] == BOND_INTACT
         # tension pulls j back towards i and i towards j
         np.testing.assert_allclose(p.force[1], [-b.fn[0], 0.0, 0.0], rtol=1e-12, atol=0)
@@ -82,7 +87,7 @@ def test_pull_apart_normal_force_and_tensile_break():
     assert len(m.breaks) == 1
     assert m.breaks.step[0] == n_break
     assert m.breaks.mode[0] == BREAK_TENSION
-    assert n_break * speed * DT == pytest.approx(delta_break, rel=1e-3)
+    assert (n_break - 1) * speed * DT == pytest.approx(delta_break, rel=1e-3)
     # recorded on the line of centres, in the middle of the gap, at the positions the
     # breaking step's forces were computed from (before that step's move)
     gap = gap_of(m) - speed * DT
@@ -234,9 +239,10 @@ def test_shear_to_normal_stiffness_ratio(kappa):
     shear = bonded_pair(laws=laws, dt=DT)
     shear.particles.vel[1] = [0.0, 0.0, speed]
     shear.step(n)
-    delta = n * speed * DT
-    k_normal = normal.bonds.fn[0] / delta
-    k_shear = np.linalg.norm(shear.bonds.fs[0]) / delta
+    # the normal force is total, from the gap the last evaluation saw (n - 1 moves); the
+    # shear force sums n increments v dt (the set velocity counts as the last move's)
+    k_normal = normal.bonds.fn[0] / ((n - 1) * speed * DT)
+    k_shear = np.linalg.norm(shear.bonds.fs[0]) / (n * speed * DT)
     assert k_shear / k_normal == pytest.approx(1.0 / kappa, rel=1e-6)
 
 
@@ -286,8 +292,10 @@ def test_history_turns_with_a_rigid_rotation_normal_to_the_bond():
     omega = 100.0                                   # 1e-5 rad per step
     theta = 0.05
     centre = p.pos.mean(axis=0)
+    turn = Rotation.from_rotvec(omega * DT * ez)
     for _ in range(round(theta / (omega * DT))):
-        p.vel[:] = np.cross(omega * ez, p.pos - centre)
+        # a rigid rotation: each centre moves along the chord of its circle
+        p.vel[:] = (turn.apply(p.pos - centre) - (p.pos - centre)) / DT
         p.angvel[:] = omega * ez
         m.step(1)
     # the history lies in the contact plane of its last evaluation, i.e. of the
@@ -300,5 +308,7 @@ def test_history_turns_with_a_rigid_rotation_normal_to_the_bond():
     assert np.linalg.norm(b.mb[0]) == pytest.approx(mb0, rel=1e-9)
     np.testing.assert_allclose(b.fs[0] / fs0, -ez, atol=1e-7)
     np.testing.assert_allclose(b.mb[0] / mb0, [s, -c, 0.0], atol=1e-7)
-    # a rigid motion adds no relative normal displacement
-    assert abs(b.fn[0]) < 1e-9 * fs0
+    # a rigid motion does not stretch the bond: its normal force stays below that of a
+    # 1e-13 strain (the round-off of 5,000 position updates)
+    c0 = bond_constants(m.laws, R, R)
+    assert abs(b.fn[0]) < c0.knb * c0.area * 1e-13 * 2 * R

@@ -68,7 +68,8 @@ def test_contact_list_equals_brute_force(seed, n, ratio, fraction, shape, with_b
         take = rng.random(len(ci)) < 0.5
         far = rng.random(len(fi)) < 0.02
         bonds = BondedPairs.install(np.concatenate([ci[take], fi[far]]),
-                                    np.concatenate([cj[take], fj[far]]), gid, 1.0, 1.0)
+                                    np.concatenate([cj[take], fj[far]]), pos, radius, gid,
+                                    1.0, 1.0)
         start, partners = bonds.partners(n)
         ci, cj = ci[~take], cj[~take]
     else:
@@ -131,7 +132,7 @@ def _free_packing(rebuild_every_step, steps=400):
     p = Particles.from_spheres(pos, radius, 2650.0)
     p.vel[:] = rng.normal(0.0, 0.5, p.vel.shape)
     p.angvel[:] = rng.normal(0.0, 300.0, p.angvel.shape)
-    b = BondedPairs.install([], [], p.gid, 1.0, 1.0)
+    b = BondedPairs.install([], [], p.pos, p.radius, p.gid, 1.0, 1.0)
     m = Model(p, b, laws, safety=0.3)
     history = []
     for _ in range(steps):
@@ -223,7 +224,7 @@ def _bonded_packing(seed=2024):
     k = int(bonded.sum())
     intact = np.ones(k, bool)
     intact[:4] = False
-    b = BondedPairs.install(i[bonded], j[bonded], p.gid,
+    b = BondedPairs.install(i[bonded], j[bonded], p.pos, p.radius, p.gid,
                             tensile_strength=rng.uniform(2e7, 8e7, k),
                             cohesion=rng.uniform(2e7, 8e7, k), intact=intact)
     b.crack_gap[3] = 2.0e-6
@@ -247,7 +248,7 @@ def test_kernel_forces_match_brute_force_reference():
         "fs": b.fs.copy(), "mt": b.mt.copy(), "mb": b.mb.copy(),
         "contact_fs": b.contact_fs.copy(), "tensile": b.tensile_strength.copy(),
         "cohesion": b.cohesion.copy(), "crack_gap": b.crack_gap.copy(),
-        "history": _history_by_gid(m.contacts, p.gid),
+        "rest_gap": b.rest_gap.copy(), "history": _history_by_gid(m.contacts, p.gid),
     }
     # the snapshot exercises every branch: loaded bonds, broken pairs, bonded-pair
     # contacts, unbonded contacts with history

@@ -19,7 +19,8 @@ def chain_model():
     2-3 in shear, and 2-3 has been pruned from the bond list."""
     pos = np.array([[0.0, 0, 0], [0.002, 0, 0], [0.004, 0, 0], [0.006, 0, 0]])
     particles = Particles.from_spheres(pos, np.full(4, 0.001), 2650.0)
-    bonds = BondedPairs.install([0, 1, 2], [1, 2, 3], particles.gid, 1e8, 1e8)
+    bonds = BondedPairs.install([0, 1, 2], [1, 2, 3], particles.pos, particles.radius,
+                                particles.gid, 1e8, 1e8)
     laws = Laws(bond_modulus=1e10, bond_ratio=2.5, radius_multiplier=1.0, moment_factor=1.0,
                 tan_friction=0.5, contact_modulus=1e10, contact_ratio=2.5, friction=0.5,
                 damping=0.0)

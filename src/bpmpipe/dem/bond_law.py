@@ -44,23 +44,32 @@ def bond_stiffness(modulus, inv_stiffness_ratio, inv_length):
     return knb, knb * inv_stiffness_ratio
 
 
-# dF_n = k_n A du_n, dF_s = -k_s A du_s, dM_t = -k_s J dtheta_t, dM_b = -k_n I dtheta_b
+# F_n = k_n A (g - g_0): the bond's normal force from its stretch since installation
+# (Potyondy & Cundall 2004, eq. 5 in total form).  PFC sums dF_n = k_n A du_n with
+# du_n = v_rel . n dt; under a rigid rotation of the pair that sum drifts by
+# |d| (1 - cos d_theta) per step, so a spinning bonded pair shrinks; the total form is
+# exactly objective (the gap does not change under rigid motion).
+@njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
+def bond_normal_force(knb, area, stretch):
+    """Normal force of a bond, tension positive, from its stretch g - g_0 (m)."""
+    return knb * area * stretch
+
+
+# dF_s = -k_s A du_s, dM_t = -k_s J dtheta_t, dM_b = -k_n I dtheta_b
 # (Potyondy & Cundall 2004, eq. 5; with k_s J for the twist as docs/design.md §3 notes).
 @njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
-def bond_increment(knb, ksb, area, inertia, polar, fn, fsx, fsy, fsz, mt, mbx, mby, mbz,
-                   dun, dusx, dusy, dusz, dtt, dtbx, dtby, dtbz):
-    """Advance the bond force and moments by one step's relative motion.
+def bond_increment(ksb, knb, inertia, polar, area, fsx, fsy, fsz, mt, mbx, mby, mbz,
+                   dusx, dusy, dusz, dtt, dtbx, dtby, dtbz):
+    """Advance the bond's shear force and moments by one step's relative motion.
 
-    ``fn`` is tension positive; ``(fsx, fsy, fsz)`` and ``(mbx, mby, mbz)`` lie in the
-    contact plane and were already rotated into it; ``mt`` is the twist about n.  The
-    increments are those of B relative to A.  Returns the updated
-    ``fn, fsx, fsy, fsz, mt, mbx, mby, mbz`` acting on B (A gets the opposite).
+    ``(fsx, fsy, fsz)`` and ``(mbx, mby, mbz)`` lie in the contact plane and were
+    already carried into it; ``mt`` is the twist about n.  The increments are those of B
+    relative to A.  Returns the updated ``fsx, fsy, fsz, mt, mbx, mby, mbz`` acting on B
+    (A gets the opposite).
     """
-    kna = knb * area
     ksa = ksb * area
     kni = knb * inertia
     ksj = ksb * polar
-    return (fn + kna * dun,
-            fsx - ksa * dusx, fsy - ksa * dusy, fsz - ksa * dusz,
+    return (fsx - ksa * dusx, fsy - ksa * dusy, fsz - ksa * dusz,
             mt - ksj * dtt,
             mbx - kni * dtbx, mby - kni * dtby, mbz - kni * dtbz)

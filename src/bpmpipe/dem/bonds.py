@@ -30,6 +30,8 @@ class BondedPairs:
     tensile_strength, cohesion : per-bond strengths (Pa)
     crack_gap : the linear contact acts only where overlap > crack_gap (m); zero for
         touching grains, positive for a pre-existing open microcrack
+    rest_gap : the pair's gap (m) when its bond was installed, where the bond carries
+        no normal force (its normal force is k_n A (gap - rest_gap), objective)
     """
 
     i: np.ndarray
@@ -43,10 +45,12 @@ class BondedPairs:
     tensile_strength: np.ndarray
     cohesion: np.ndarray
     crack_gap: np.ndarray
+    rest_gap: np.ndarray
 
     @classmethod
-    def install(cls, i, j, gid, tensile_strength, cohesion, intact=None):
-        """Bonds with zero force between local indices ``i`` and ``j``.
+    def install(cls, i, j, pos, radius, gid, tensile_strength, cohesion, intact=None):
+        """Bonds with zero force between local indices ``i`` and ``j`` of particles at
+        ``pos`` with ``radius``, whose gaps now are their rest gaps.
 
         Pairs are reordered so that ``gid[i] < gid[j]`` and sorted by that key: every
         rank that holds a pair evaluates it the same way, in the same order.
@@ -68,6 +72,8 @@ class BondedPairs:
             tensile_strength=np.broadcast_to(np.asarray(tensile_strength, float), m)[order].copy(),
             cohesion=np.broadcast_to(np.asarray(cohesion, float), m)[order].copy(),
             crack_gap=np.zeros(m),
+            rest_gap=(np.linalg.norm(np.asarray(pos)[j] - np.asarray(pos)[i], axis=1)
+                      - np.asarray(radius)[i] - np.asarray(radius)[j]) if m else np.zeros(0),
         )
 
     @property
@@ -96,4 +102,4 @@ class BondedPairs:
 
 #: the per-pair arrays, in constructor order
 FIELDS = ("i", "j", "state", "fn", "fs", "mt", "mb", "contact_fs", "tensile_strength",
-          "cohesion", "crack_gap")
+          "cohesion", "crack_gap", "rest_gap")

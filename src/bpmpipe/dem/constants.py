@@ -17,6 +17,10 @@ SKIN_FRACTION = 0.5
 #: one step means the explicit integration has lost stability
 MAX_STEP_TRAVEL_FRACTION = 0.5
 
+#: a shear or bending history vector whose part in the new contact plane is at most this
+#: fraction of its length has lost its direction (the plane turned by more than
+#: acos(0.1) = 84 degrees in one step, or round-off along the normal): it is dropped
+HISTORY_LOST_FRACTION = 0.1
 #: break records kept per step before the pair loop stops recording (a run that breaks
 #: more bonds than this in one step is shattering, and the guard reports it)
 MAX_BREAKS_PER_STEP = 4096

@@ -2,20 +2,29 @@
 
 Shear forces and bending moments are incremental: each step they are first carried
 into the new contact plane (the normal has turned) and turned with the pair's mean
-spin about the normal, then incremented.  First-order rotation with the magnitude kept,
-as in the granular models of LAMMPS (pair gran/hooke/history) and PFC's incremental
-update.
+spin about the normal, then incremented.  The carried vector is the projection onto the
+new plane, turned by the spin, and scaled back to its old length exactly, so carrying
+is a rotation (the length never drifts), as in the granular models of LAMMPS (pair
+gran/hooke/history) and PFC's incremental update.
 """
+
+import math
 
 from numba import njit
 
-from bpmpipe.dem.constants import PAIR_FASTMATH
+from bpmpipe.dem.constants import HISTORY_LOST_FRACTION, PAIR_FASTMATH
 
 
 @njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
 def carry_into_plane(vx, vy, vz, nx, ny, nz, spin):
     """Project a plane vector onto the new plane (normal n), turn it by ``spin`` radians
-    about n, and restore its magnitude."""
+    about n, and restore its magnitude.
+
+    A vector whose part in the new plane is at most :data:`HISTORY_LOST_FRACTION` of
+    its length (the plane turned by more than ~85 degrees in one step, or a vector of
+    round-off lying along n) has no direction left in the plane: it is dropped, never
+    inflated.
+    """
     v2 = vx * vx + vy * vy + vz * vz
     if v2 == 0.0:
         return 0.0, 0.0, 0.0
@@ -23,14 +32,12 @@ def carry_into_plane(vx, vy, vz, nx, ny, nz, spin):
     px = vx - dot * nx
     py = vy - dot * ny
     pz = vz - dot * nz
+    p2 = px * px + py * py + pz * pz
+    if not p2 > HISTORY_LOST_FRACTION * HISTORY_LOST_FRACTION * v2:
+        return 0.0, 0.0, 0.0
     # p + spin * (n x p)
     qx = px + spin * (ny * pz - nz * py)
     qy = py + spin * (nz * px - nx * pz)
     qz = pz + spin * (nx * py - ny * px)
-    q2 = qx * qx + qy * qy + qz * qz
-    if q2 == 0.0:
-        return 0.0, 0.0, 0.0
-    # sqrt(v2 / q2) by one Newton step from 1: the ratio differs from 1 by the square of
-    # a per-step rotation (~1e-12), so the step's error (~1e-24) is below rounding
-    scale = 0.5 * (1.0 + v2 / q2)
+    scale = math.sqrt(v2 / (qx * qx + qy * qy + qz * qz))
     return qx * scale, qy * scale, qz * scale

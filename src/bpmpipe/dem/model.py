@@ -35,6 +35,7 @@ from bpmpipe.dem.constants import (
 from bpmpipe.dem.integrator import clear, leapfrog
 from bpmpipe.dem.neighbour import ContactList, build_contact_list
 from bpmpipe.dem.pair_kernels import bonded_pairs_pass, contacts_pass
+from bpmpipe.dem.stability import acting_pairs, largest_frequency
 from bpmpipe.dem.state import Particles
 from bpmpipe.dem.timestep import critical_timestep
 from bpmpipe.dem.walls import PlanarWalls, mark_wall_candidates, planar_walls_pass
@@ -244,6 +245,51 @@ class Model:
             law.contact_modulus, law.contact_ratio, law.bond_modulus, law.bond_ratio,
             law.radius_multiplier, self.n_owned))
 
+    def stability_limit(self):
+        """The largest stable time step (s), 2 / (omega_max sqrt(1 + alpha)), omega_max
+        of the linearised packing (:mod:`bpmpipe.dem.stability`: every acting bond and
+        contact, and a grounded spring for each ball a planar wall (its candidates) or a
+        boundary may touch), alpha the local damping.
+        Gathered by global id, so it is the same on every rank; inf if nothing acts."""
+        p, b, c, k, d = self.particles, self.bonds, self.contacts, self.n_owned, self.domain
+        gid = d.gather(p.gid[:k])
+        order = np.argsort(gid, kind="stable")
+        gid = gid[order]
+
+        def field(values):
+            return d.gather(values[:k])[order]
+
+        pos = np.stack([field(p.pos[:, axis]) for axis in range(3)], axis=1)
+        radius, mass, inertia = field(p.radius), field(p.mass), field(p.inertia)
+        mine = b.i < k  # each bond once: from the rank owning end A
+        bond_a = np.searchsorted(gid, d.gather(p.gid[b.i[mine]]))
+        bond_b = np.searchsorted(gid, d.gather(p.gid[b.j[mine]]))
+        bond_order = np.lexsort((bond_b, bond_a))
+        listed = c.i < k
+        contact_a = np.searchsorted(gid, d.gather(p.gid[c.i[listed]]))
+        contact_b = np.searchsorted(gid, d.gather(p.gid[c.j[listed]]))
+        contact_order = np.lexsort((contact_b, contact_a))
+        pairs = acting_pairs(pos, radius, bond_a[bond_order], bond_b[bond_order],
+                             d.gather(b.state[mine])[bond_order],
+                             d.gather(b.crack_gap[mine])[bond_order],
+                             contact_a[contact_order], contact_b[contact_order], self.laws)
+        flags = [self.walls.candidates[w, :k] for w in range(self.walls.count)]
+        for boundary in self.boundaries:
+            touching = boundary.timestep_contacts(self)
+            if touching is not None:
+                flags.append(touching[:k])
+        touched = np.zeros(len(gid), bool)
+        for row in flags:
+            touched |= field(row.astype(bool))
+        wall_balls = np.flatnonzero(touched)
+        kw = self.laws.contact_modulus * math.pi * radius[wall_balls]
+        omega = largest_frequency(pos, radius, mass, inertia, pairs, (wall_balls, kw))
+        # local damping can raise a restoring force to (1 + alpha) times its value, so
+        # the damped system is stable below 2 / (omega sqrt(1 + alpha)) (measured on a
+        # bonded lattice: bounded at 0.98 of it, growing at 1.0; tests/dem/test_stability)
+        return 2.0 / (omega * math.sqrt(1.0 + self.laws.damping)) if omega > 0.0 \
+            else math.inf
+
     def _record_breaks(self, nbroken):
         if nbroken > MAX_BREAKS_PER_STEP:
             raise SimulationError(
@@ -273,7 +319,8 @@ class Model:
         clear(p.force, p.torque)
         nbroken = bonded_pairs_pass(
             b.i, b.j, b.state, b.fn, b.fs, b.mt, b.mb, b.contact_fs, b.tensile_strength,
-            b.cohesion, b.crack_gap, p.pos, p.vel, p.angvel, p.radius, p.force, p.torque, dt,
+            b.cohesion, b.crack_gap, b.rest_gap, p.pos, p.vel, p.angvel, p.radius, p.force,
+            p.torque, dt,
             law.bond_modulus, law.bond_ratio, law.radius_multiplier, law.moment_factor,
             law.tan_friction, law.contact_modulus, law.contact_ratio, law.friction,
             self._broken_pairs, self._broken_modes)

@@ -13,6 +13,7 @@ from numba import njit
 
 from bpmpipe.dem.bond_law import (
     bond_increment,
+    bond_normal_force,
     bond_section,
     bond_section_inverse,
     bond_stiffness,
@@ -70,6 +71,87 @@ def pair_kinematics(a, b, pos, vel, angvel, radius, dt):
     return (nx, ny, nz, gap, dun, dusx, dusy, dusz, dtt, dtbx, dtby, dtbz, spin, ca, cb)
 
 
+# Displacement of a material point at lever arm c n from a sphere's centre when the
+# sphere turns by theta: c (R - I) n, with Rodrigues' formula
+# (R - I) v = s (theta x v) + q theta x (theta x v), s = sin|t| / |t|,
+# q = (1 - cos|t|) / |t|^2 (series to |t|^4: below rounding for |t| < 0.02 rad per step,
+# and a 1e-7 relative error at 0.2 rad).
+@njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
+def turned_arm(tx, ty, tz, vx, vy, vz):
+    """(R - I) v for the rotation vector t = omega dt."""
+    t2 = tx * tx + ty * ty + tz * tz
+    s = 1.0 - t2 * (1.0 / 6.0 - t2 * (1.0 / 120.0))
+    q = 0.5 - t2 * (1.0 / 24.0 - t2 * (1.0 / 720.0))
+    cx = ty * vz - tz * vy
+    cy = tz * vx - tx * vz
+    cz = tx * vy - ty * vx
+    return (s * cx + q * (ty * cz - tz * cy), s * cy + q * (tz * cx - tx * cz),
+            s * cz + q * (tx * cy - ty * cx))
+
+
+@njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
+def bond_kinematics(a, b, pos, vel, angvel, radius, dt):
+    """:func:`pair_kinematics` for a bonded pair, objective: the tangential increment is
+    the relative displacement of the two material points at the contact over the last
+    step, from the previous positions x - v dt (leapfrog moved each centre by v dt) and
+    the exact turn of each sphere's lever arm (:func:`turned_arm`), so a pair in rigid
+    motion, however fast it spins, has no increment but round-off.  Returns the same
+    tuple (``du_n`` is not used: the bond's normal force is total,
+    :func:`~bpmpipe.dem.bond_law.bond_normal_force`).
+    """
+    ra = radius[a]
+    rb = radius[b]
+    dx = pos[b, 0] - pos[a, 0]
+    dy = pos[b, 1] - pos[a, 1]
+    dz = pos[b, 2] - pos[a, 2]
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    inv = 1.0 / dist
+    nx = dx * inv
+    ny = dy * inv
+    nz = dz * inv
+    gap = dist - ra - rb
+    ca = ra + 0.5 * gap
+    cb = rb + 0.5 * gap
+    # the centres' relative displacement over the step and the previous normal
+    ex = (vel[b, 0] - vel[a, 0]) * dt
+    ey = (vel[b, 1] - vel[a, 1]) * dt
+    ez = (vel[b, 2] - vel[a, 2]) * dt
+    ox_ = dx - ex
+    oy_ = dy - ey
+    oz_ = dz - ez
+    old = math.sqrt(ox_ * ox_ + oy_ * oy_ + oz_ * oz_)
+    inv_old = 1.0 / old
+    ux = ox_ * inv_old
+    uy = oy_ * inv_old
+    uz = oz_ * inv_old
+    old_gap = old - ra - rb
+    arm_a = ra + 0.5 * old_gap
+    arm_b = rb + 0.5 * old_gap
+    # contact material points: on a at + arm_a u, on b at - arm_b u
+    pax, pay, paz = turned_arm(angvel[a, 0] * dt, angvel[a, 1] * dt, angvel[a, 2] * dt,
+                               ux, uy, uz)
+    pbx, pby, pbz = turned_arm(angvel[b, 0] * dt, angvel[b, 1] * dt, angvel[b, 2] * dt,
+                               ux, uy, uz)
+    rx = ex - arm_b * pbx - arm_a * pax
+    ry = ey - arm_b * pby - arm_a * pay
+    rz = ez - arm_b * pbz - arm_a * paz
+    rn = rx * nx + ry * ny + rz * nz
+    dusx = rx - rn * nx
+    dusy = ry - rn * ny
+    dusz = rz - rn * nz
+    ox = angvel[b, 0] - angvel[a, 0]
+    oy = angvel[b, 1] - angvel[a, 1]
+    oz = angvel[b, 2] - angvel[a, 2]
+    on = ox * nx + oy * ny + oz * nz
+    dtt = on * dt
+    dtbx = (ox - on * nx) * dt
+    dtby = (oy - on * ny) * dt
+    dtbz = (oz - on * nz) * dt
+    spin = 0.5 * dt * ((angvel[a, 0] + angvel[b, 0]) * nx + (angvel[a, 1] + angvel[b, 1]) * ny
+                       + (angvel[a, 2] + angvel[b, 2]) * nz)
+    return (nx, ny, nz, gap, rn, dusx, dusy, dusz, dtt, dtbx, dtby, dtbz, spin, ca, cb)
+
+
 @njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
 def scatter(a, b, force, torque, nx, ny, nz, fx, fy, fz, mx, my, mz, ca, cb):
     """Apply force (fx, fy, fz) and moment (mx, my, mz) on b, their opposites on a, and
@@ -94,7 +176,7 @@ def scatter(a, b, force, torque, nx, ny, nz, fx, fy, fz, mx, my, mz, ca, cb):
 
 @njit(cache=True, fastmath=PAIR_FASTMATH)
 def bonded_pairs_pass(bi, bj, state, fn, fs, mt, mb, cfs, tensile, cohesion, crack_gap,
-                      pos, vel, angvel, radius, force, torque, dt,
+                      rest_gap, pos, vel, angvel, radius, force, torque, dt,
                       bond_modulus, bond_ratio, radius_multiplier, moment_factor, tan_friction,
                       contact_modulus, contact_ratio, friction, broken_pairs, broken_modes):
     """Forces of every bonded pair: its parallel bond (while intact) and its linear contact.
@@ -112,7 +194,7 @@ def bonded_pairs_pass(bi, bj, state, fn, fs, mt, mb, cfs, tensile, cohesion, cra
         a = bi[k]
         b = bj[k]
         (nx, ny, nz, gap, dun, dusx, dusy, dusz, dtt, dtbx, dtby, dtbz, spin, ca, cb) = \
-            pair_kinematics(a, b, pos, vel, angvel, radius, dt)
+            bond_kinematics(a, b, pos, vel, angvel, radius, dt)
         ra = radius[a]
         rb = radius[b]
         inv_length = 1.0 / (ra + rb)
@@ -127,9 +209,10 @@ def bonded_pairs_pass(bi, bj, state, fn, fs, mt, mb, cfs, tensile, cohesion, cra
             knb, ksb = bond_stiffness(bond_modulus, inv_bond_ratio, inv_length)
             sx, sy, sz = carry_into_plane(fs[k, 0], fs[k, 1], fs[k, 2], nx, ny, nz, spin)
             bx, by, bz = carry_into_plane(mb[k, 0], mb[k, 1], mb[k, 2], nx, ny, nz, spin)
-            (f_n, sx, sy, sz, m_t, bx, by, bz) = bond_increment(
-                knb, ksb, area, inertia, polar, fn[k], sx, sy, sz, mt[k], bx, by, bz,
-                dun, dusx, dusy, dusz, dtt, dtbx, dtby, dtbz)
+            f_n = bond_normal_force(knb, area, gap - rest_gap[k])
+            (sx, sy, sz, m_t, bx, by, bz) = bond_increment(
+                ksb, knb, inertia, polar, area, sx, sy, sz, mt[k], bx, by, bz,
+                dusx, dusy, dusz, dtt, dtbx, dtby, dtbz)
             inv_area, r_over_i = bond_section_inverse(rbar)
             sigma, tau, sigma_n = bond_stresses(f_n, sx, sy, sz, m_t, bx, by, bz,
                                                 inv_area, r_over_i, moment_factor)

@@ -48,7 +48,7 @@ from bpmpipe.dem.model import Model
 from bpmpipe.errors import InputError
 from bpmpipe.lab.curves import rows_to_curves
 from bpmpipe.lab.driver import Checkpoint, Restart, run_loading
-from bpmpipe.lab.harness import TestResult, build_model, run_record
+from bpmpipe.lab.harness import TestResult, build_model, platen_speed, run_record
 from bpmpipe.lab.stopping import PeakWatch
 from bpmpipe.specimen.genesis import Specimen
 
@@ -165,7 +165,7 @@ class BtsLoading:
             raise InputError("test.bts_contact_arc", params["test.bts_contact_arc"],
                              "holds no rim ball of this disc; widen the arc or refine the "
                              "disc")
-        speed = 0.5 * params["test.strain_per_step"] * diameter / model.dt
+        speed = platen_speed(params, diameter, model.dt)
         p = model.particles
         for jaw, sign in ((left, 1.0), (right, -1.0)):
             held = np.isin(p.gid, jaw)  # owned balls and ghosts alike
@@ -216,9 +216,9 @@ def run_bts(specimen: Specimen, params: dict, progress: Callable[[str], None] | 
     specimen : bpmpipe.specimen.genesis.Specimen
         A disc (``specimen.shape = disc``).
     params : dict
-        Resolved parameters; ``test.strain_per_step`` is the diametral strain per step
-        (both jaws together), ``test.bts_contact_arc`` the arc each jaw holds; the stop
-        rule is :class:`~bpmpipe.lab.stopping.PeakWatch`.
+        Resolved parameters; the loading rate (:func:`~bpmpipe.lab.harness.platen_speed`)
+        is a diametral strain (both jaws together), ``test.bts_contact_arc`` the arc each
+        jaw holds; the stop rule is :class:`~bpmpipe.lab.stopping.PeakWatch`.
     progress : callable, optional
         Receives a status line every ``test.progress_every`` steps.
     domain : bpmpipe.parallel.domain.MpiDomain, optional

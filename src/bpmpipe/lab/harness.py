@@ -2,6 +2,7 @@
 from a specimen and the run's parameters, the result it returns and the bookkeeping
 responses it reports."""
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -33,7 +34,8 @@ def run_record(specimen, model, start):
 
 
 def build_model(specimen, params, walls=None, domain=None):
-    """Particles and bonds of ``specimen`` with the laws of ``params``.
+    """Particles and bonds of ``specimen`` with the laws of ``params``, stepping at
+    :func:`set_timestep`'s time step.
 
     With an MPI ``domain``, rank 0 starts with the whole specimen and the others empty;
     the model's first rebuild distributes it.
@@ -41,20 +43,50 @@ def build_model(specimen, params, walls=None, domain=None):
     Raises
     ------
     InputError
-        ``test.timestep`` is above the critical time step of the specimen.
+        ``test.timestep`` is above the stability limit of the specimen.
     """
     whole = domain is None or domain.rank == 0
     keep = slice(None) if whole else slice(0, 0)
     particles = Particles.from_spheres(specimen.position[keep], specimen.radius[keep],
                                        params["material.density"])
-    bonds = BondedPairs.install(specimen.bond_a[keep], specimen.bond_b[keep], particles.gid,
+    bonds = BondedPairs.install(specimen.bond_a[keep], specimen.bond_b[keep], particles.pos,
+                                particles.radius, particles.gid,
                                 params["bond.tensile_strength"], params["bond.cohesion"])
-    laws = Laws.from_params(params)
-    model = Model(particles, bonds, laws, walls=walls, safety=params["test.timestep_safety"],
-                  domain=domain)
-    if params["test.timestep"] is not None:
-        if params["test.timestep"] > model.critical_dt:
-            raise InputError("test.timestep", params["test.timestep"],
-                             f"must be <= the critical time step {model.critical_dt:.4g} s")
-        model.dt = params["test.timestep"]
+    model = Model(particles, bonds, Laws.from_params(params), walls=walls, domain=domain)
+    set_timestep(model, params)
     return model
+
+
+def set_timestep(model, params):
+    """Step ``model`` at ``test.timestep_safety`` times its stability limit
+    (:meth:`~bpmpipe.dem.model.Model.stability_limit`: the acting bonds, contacts, walls
+    and boundaries as they are now), or at the fixed ``test.timestep``.
+
+    Raises
+    ------
+    InputError
+        ``test.timestep`` is above the stability limit.
+    """
+    limit = model.stability_limit()
+    fixed = params["test.timestep"]
+    if fixed is None:
+        model.dt = params["test.timestep_safety"] * limit
+    elif fixed > limit:
+        raise InputError("test.timestep", fixed,
+                         f"must be <= the stability limit {limit:.4g} s of this specimen")
+    else:
+        model.dt = fixed
+
+
+def platen_speed(params, length, dt):
+    """Speed (m/s) of each of two platens that strain ``length`` at the test's loading
+    rate: ``test.strain_per_step`` per step of ``dt`` if given, else
+    ``test.strain_per_transit`` per P-wave transit time t_p = length / c_p,
+    c_p = sqrt(bond.effective_modulus / material.density) (the bar wave speed of the
+    bond material; a quasi-static measure that does not depend on the time step)."""
+    if params["test.strain_per_step"] is not None:
+        rate = params["test.strain_per_step"] / dt
+    else:
+        wave_speed = math.sqrt(params["bond.effective_modulus"] / params["material.density"])
+        rate = params["test.strain_per_transit"] * wave_speed / length
+    return 0.5 * rate * length

@@ -18,7 +18,13 @@ from bpmpipe.dem.model import Model
 from bpmpipe.dem.walls import PlanarWalls
 from bpmpipe.lab.curves import rows_to_curves
 from bpmpipe.lab.driver import Checkpoint, Restart, run_loading
-from bpmpipe.lab.harness import TestResult, build_model, run_record
+from bpmpipe.lab.harness import (
+    TestResult,
+    build_model,
+    platen_speed,
+    run_record,
+    set_timestep,
+)
 from bpmpipe.lab.measure import ucs_responses
 from bpmpipe.lab.stopping import PeakFraction
 from bpmpipe.specimen.genesis import Specimen
@@ -85,12 +91,13 @@ class UcsLoading:
         """Place the platens on the relaxed specimen and set up the measurement."""
         bottom, top = model.extent(2)
         height0 = top - bottom
-        speed = 0.5 * params["test.strain_per_step"] * height0 / model.dt
         model.walls = PlanarWalls.create(
             [[0.0, 0.0, bottom], [0.0, 0.0, top]], [[0, 0, 1], [0, 0, -1]],
-            [[0.0, 0.0, speed], [0.0, 0.0, -speed]], params["test.platen_friction"],
-            model.particles.count)
+            np.zeros((2, 3)), params["test.platen_friction"], model.particles.count)
         model.rebuild()
+        set_timestep(model, params)  # with the platens' contacts
+        speed = platen_speed(params, height0, model.dt)
+        model.walls.velocity[:] = [[0.0, 0.0, speed], [0.0, 0.0, -speed]]
         gauge = LateralGauge.place(model, bottom, top, 0.5 * specimen.attrs["diameter"])
         return cls(height0, math.pi * (0.5 * specimen.attrs["diameter"]) ** 2, gauge)
 

@@ -269,7 +269,9 @@ def make_specimen(params: dict, progress: Callable[[str], None] | None = None) -
                 tan_friction=0.0, contact_modulus=soft, contact_ratio=1.0, friction=0.0,
                 damping=0.7)
     vessel = GenesisVessel(vessel_r, height)
-    model = Model(particles, BondedPairs.install([], [], particles.gid, 1.0, 1.0), laws,
+    unbonded = BondedPairs.install([], [], particles.pos, particles.radius, particles.gid, 1.0,
+                                   1.0)
+    model = Model(particles, unbonded, laws,
                   walls=walls, boundaries=[vessel])
     # a skin of half the smallest cloud radius from here on (the radii grow); the first
     # list, and with it the first time-step estimate, were made at the default skin
