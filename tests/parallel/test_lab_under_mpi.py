@@ -2,8 +2,9 @@
 chosen steps and the crack PNG) are the same from 2 ranks as from one (the snapshot is
 gathered by global id); a Brazilian test on 2 ranks equals the serial one bit for bit,
 and so does one stopped serially and resumed on 2 ranks from its restart file; the
-tests that are not domain-decomposed refuse 2 ranks."""
+failure envelope's triaxial tests run decomposed too and give the serial envelope."""
 
+import json
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -57,14 +58,22 @@ def test_two_ranks_write_the_same_snapshots_as_one(serial, specimen_file, tmp_pa
         assert (tmp_path / "vtk" / name).read_bytes() == (folder / "vtk" / name).read_bytes(), name
 
 
-@pytest.mark.parametrize("command", [["triaxial", "--out", "run.nc"],
-                                     ["envelope", "--confining", "1e6", "5e6"]])
-def test_tests_that_are_not_decomposed_refuse_more_than_one_rank(tmp_path, command):
-    done = subprocess.run([str(MPIEXEC), "-n", "2", str(BPMPIPE), *command, "--quiet"],
-                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
-    assert done.returncode == 2
-    assert "mpiexec -n" in done.stderr and "runs on 1 rank" in done.stderr
-    assert list(tmp_path.iterdir()) == []
+def envelope(specimen_file, ranks=None):
+    cmd = [str(BPMPIPE), "envelope", "--specimen", str(specimen_file), "--confining", "0",
+           "5e6", "--json", "--set", "test.strain_per_step=1e-6", "--set",
+           "test.sample_every=10", "--set", "test.relax_steps=500", "--quiet"]
+    if ranks:
+        cmd = [str(MPIEXEC), "-n", str(ranks), *cmd]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout)
+
+
+def test_envelope_on_two_ranks_equals_serial(specimen_file):
+    serial = envelope(specimen_file)
+    assert serial["sigma1_peak_pa"][1] > serial["sigma1_peak_pa"][0]
+    # one JSON object (from rank 0) with every peak and fitted constant to the bit
+    assert envelope(specimen_file, ranks=2) == serial
 
 
 @pytest.fixture(scope="module")

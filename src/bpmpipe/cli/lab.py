@@ -163,7 +163,10 @@ def cmd_triaxial(args):
     from bpmpipe.lab.triaxial import run_triaxial
 
     extra = [] if args.confining is None else [("test.confining_stress", args.confining)]
-    result = run_virtual_test(args, "triaxial", "cylinder", run_triaxial, extra=extra)
+    result = run_virtual_test(args, "triaxial", "cylinder", run_triaxial, extra=extra,
+                              decomposed=True)
+    if result is None:
+        return 0
     r = result.responses
     if args.plot:
         from bpmpipe.viz.curve_plots import plot_triaxial_curve
@@ -186,7 +189,6 @@ def cmd_envelope(args):
     from bpmpipe.specimen.genesis import make_specimen
     from bpmpipe.specimen.io import load_specimen
 
-    one_rank_only("envelope")
     levels = [parameters.coerce("test.confining_stress", v) for v in args.confining]
     for value in levels:
         parameters.check("test.confining_stress", value)
@@ -194,13 +196,20 @@ def cmd_envelope(args):
         raise InputError("--confining", args.confining, "give two or more different stresses")
     p = resolve_test_params(args, "cylinder")
     check_out(args.plot, "--plot")
-    progress = None if args.quiet else say
+    # under mpiexec every triaxial test is domain-decomposed over all ranks, each on a
+    # domain of its own; rank 0 reports
+    domain, rank = world()
+    progress = None if args.quiet or rank else say
     specimen = load_specimen(args.specimen) if args.specimen else make_specimen(p, progress)
     peaks = []
     for sigma3 in levels:
-        result = run_triaxial(specimen, {**p, "test.confining_stress": sigma3}, progress)
+        result = run_triaxial(specimen, {**p, "test.confining_stress": sigma3}, progress,
+                              domain=domain)
         peaks.append(result.responses["sigma1_peak_pa"])
+        domain = domain.fresh() if domain is not None else None
     envelope = fit_envelope(levels, peaks)
+    if rank:
+        return 0
     if args.plot:
         from bpmpipe.viz.curve_plots import plot_envelope
 

@@ -128,11 +128,15 @@ class TriaxialLoading:
         """Place platens and the servo cylinder on the relaxed specimen, consolidate to
         ``test.confining_stress`` and set the platens closing."""
         sigma3 = params["test.confining_stress"]
-        p = model.particles
+        d, p, k = model.domain, model.particles, model.n_owned
         bottom, top = model.extent(2)
-        centre = p.pos[:, :2].mean(axis=0)
-        outer = float((np.hypot(p.pos[:, 0] - centre[0], p.pos[:, 1] - centre[1])
-                       + p.radius).max())
+        # the axis through the mean ball centre and the outermost ball surface, over
+        # every rank's balls (exactly rounded, so the same on any number of ranks)
+        x, y = (d.gather(p.pos[:k, axis]) for axis in (0, 1))
+        centre = np.array([math.fsum(x) / len(x), math.fsum(y) / len(y)])
+        outer = d.max(float((np.hypot(p.pos[:k, 0] - centre[0], p.pos[:k, 1] - centre[1])
+                             + p.radius[:k]).max()) if k else -math.inf)
+        r_min = d.min(float(p.radius[:k].min()) if k else math.inf)
         model.walls = PlanarWalls.create(
             [[0.0, 0.0, bottom], [0.0, 0.0, top]], [[0, 0, 1], [0, 0, -1]],
             np.zeros((2, 3)), params["test.platen_friction"], p.count)
@@ -141,7 +145,7 @@ class TriaxialLoading:
                                  gain=params["test.servo_gain"], max_speed=0.0)
         model.add_boundary(cylinder)
         fit_timestep(model, params["test.timestep_safety"], params["test.timestep"])
-        cylinder.max_speed = SERVO_MAX_TRAVEL * float(p.radius.min()) / model.dt
+        cylinder.max_speed = SERVO_MAX_TRAVEL * r_min / model.dt
         consolidation_steps = (_consolidate(model, cylinder, params, progress)
                                if sigma3 > 0 else 0)
         w = model.walls
@@ -204,14 +208,17 @@ def run_triaxial(specimen: Specimen, params: dict, progress: Callable[[str], Non
         ``test.servo_tolerance`` and the loading settings of the UCS test).
     progress : callable, optional
         Receives a status line every ``test.progress_every`` steps.
-    domain : None
-        Serial only for now: the servo cylinder's force is not summed over ranks.
+    domain : bpmpipe.parallel.domain.MpiDomain, optional
+        Run domain-decomposed; every rank returns the same curves and responses, equal
+        to the serial run's bit for bit (every total the servos act on is an exact sum
+        over the ranks, :mod:`bpmpipe.dem.servo_wall`).
     restart : str or Path, optional
         Write a restart file here every ``test.restart_every`` loading steps.
     resume : bpmpipe.lab.driver.Restart, optional
         Continue the axial loading from a restart file.
     observer : callable, optional
-        Called as ``observer(model)`` after every sample of the axial loading.
+        Called as ``observer(model)`` on every rank after every sample of the axial
+        loading.
 
     Returns
     -------
@@ -225,18 +232,16 @@ def run_triaxial(specimen: Specimen, params: dict, progress: Callable[[str], Non
     Raises
     ------
     InputError
-        The specimen is not a cylinder, the domain has more than one rank, or
-        ``test.timestep`` is above the critical time step with the cylinder in place.
+        The specimen is not a cylinder, or ``test.timestep`` is above the critical time
+        step with the cylinder in place.
     """
     shape = specimen.attrs.get("shape")
     if shape != "cylinder":
         raise InputError("specimen.shape", shape, "the triaxial test needs a cylinder "
                          "(cylinder)")
-    if domain is not None and domain.size > 1:
-        raise InputError("ranks", domain.size, "the triaxial test runs on 1 rank")
     start = time.perf_counter()
     if resume is None:
-        model = build_model(specimen, params)
+        model = build_model(specimen, params, domain=domain)
         model.step(params["test.relax_steps"])
         loading = TriaxialLoading.start(model, params, progress)
         # the consolidated state, where the loading starts, is the first row
