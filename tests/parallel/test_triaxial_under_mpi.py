@@ -75,6 +75,7 @@ EXACT_SUM = """
 import json, math, sys
 import numpy as np
 from mpi4py import MPI
+from bpmpipe.dem.exact_sum import partials
 from bpmpipe.parallel.domain import MpiDomain
 
 comm = MPI.COMM_WORLD
@@ -83,12 +84,20 @@ rng = np.random.default_rng(7)
 values = rng.standard_normal(10_000) * 10.0 ** rng.integers(-20, 20, 10_000)
 values = np.concatenate([values, -values[:3000], [1e30, 1.0, -1e30]])
 rng.shuffle(values)
-mine = np.array_split(values, comm.Get_size())[comm.Get_rank()]
-sums = domain.exact_sum([mine, mine[::-1] * 3.0, mine[:0]])
+# powers of two too far apart to share a float: an expansion as long as the values,
+# longer than an exchange slot (the second exchange)
+spread = 2.0 ** np.arange(-1000.0, 1000.0, 60.0)
+assert len(partials(spread)) == len(spread) > 16
+part = comm.Get_rank(), comm.Get_size()
+mine = np.array_split(values, part[1])[part[0]]
+sums = domain.exact_sum([mine, mine[::-1] * 3.0, mine[:0], mine[:5]])
 single = domain.exact_sum(mine)
-expected = [math.fsum(values), math.fsum(values * 3.0), 0.0]
+wide = domain.exact_sum(spread)
+expected = [math.fsum(values), math.fsum(values * 3.0), 0.0,
+            math.fsum(np.concatenate([p[:5] for p in np.array_split(values, part[1])]))]
+ok = sums == expected and single == expected[0] and wide == math.fsum(np.tile(spread, part[1]))
 if comm.Get_rank() == 0:
-    print(json.dumps({"ok": sums == expected and single == expected[0]}))
+    print(json.dumps({"ok": ok}))
 """
 
 

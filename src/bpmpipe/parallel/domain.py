@@ -31,6 +31,8 @@ from bpmpipe.parallel.decomposition import (
 )
 
 _GHOST_TAG = 11
+#: floats each rank sends per exact sum in the one-exchange path of MpiDomain.exact_sum
+EXACT_SLOTS = 16
 _STATE = ("pos", "vel", "angvel")
 _PARTICLE_FLOATS = ("pos", "vel", "angvel", "radius", "mass", "inertia")
 
@@ -82,17 +84,35 @@ class MpiDomain:
         rank, the same on every rank; or a list of such sums for a list of arrays, in
         one exchange.
 
-        Each rank sends the expansion of its values (:mod:`bpmpipe.dem.exact_sum`: a few
-        floats whose exact sum is that of the values) and ``math.fsum`` of all ranks'
-        expansions is exactly rounded, so the result does not depend on which rank
-        holds which value: it equals ``SerialDomain.exact_sum`` of all of them.  One
-        ``allgather`` however many sums.
+        Each rank sends its values, or when there are more than :data:`EXACT_SLOTS` of
+        them their expansion (:mod:`bpmpipe.dem.exact_sum`: a few floats whose exact sum
+        is that of the values), and ``math.fsum`` of what all ranks sent is exactly
+        rounded, so the result does not depend on which rank holds which value: it
+        equals ``SerialDomain.exact_sum`` of all of them.  One ``Allgather`` of
+        :data:`EXACT_SLOTS` + 1 floats per sum; an expansion longer than its slot (not
+        met in practice: it takes values spread over many orders of magnitude) is sent
+        whole in a second exchange, on every rank alike (each sees every count).
         """
         many = isinstance(values, list)
-        mine = [partials(v) for v in (values if many else [values])]
-        every = self.comm.allgather(mine)
-        sums = [math.fsum(np.concatenate([rank[i] for rank in every]))
-                for i in range(len(mine))]
+        rows = list(values) if many else [values]
+        m, slots = len(rows), EXACT_SLOTS
+        out = np.zeros(m * (slots + 1))
+        for i, row in enumerate(rows):
+            if len(row) > slots:
+                row = rows[i] = partials(row)
+            out[i] = len(row)
+            if len(row) <= slots:
+                out[m + i * slots:m + i * slots + len(row)] = row
+        every = np.empty((self.size, len(out)))
+        self.comm.Allgather(out, every)
+        if (every[:, :m] > slots).any():
+            whole = self.comm.allgather([np.asarray(row, dtype=np.float64) for row in rows])
+            sums = [math.fsum(np.concatenate([rank[i] for rank in whole])) for i in range(m)]
+        else:
+            # the unused slots hold +0.0, which changes no sum (fsum never returns -0.0)
+            table = every[:, m:].tolist()
+            sums = [math.fsum(v for rank in table for v in rank[i * slots:(i + 1) * slots])
+                    for i in range(m)]
         return sums if many else sums[0]
 
     def fresh(self):
