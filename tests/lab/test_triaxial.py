@@ -24,8 +24,8 @@ from bpmpipe.dem.servo_wall import PlatenServo, ServoCylinder, servo_speed
 from bpmpipe.dem.walls import PlanarWalls, cylinder_wall_contacts, cylinder_wall_pass
 from bpmpipe.errors import InputError
 from bpmpipe.lab.envelope import fit_envelope
-from bpmpipe.lab.harness import build_model
-from bpmpipe.lab.triaxial import fit_timestep, run_triaxial
+from bpmpipe.lab.harness import build_model, set_timestep
+from bpmpipe.lab.triaxial import run_triaxial
 from bpmpipe.specimen.genesis import Specimen, make_specimen
 from bpmpipe.specimen.io import save_specimen
 
@@ -103,10 +103,10 @@ def test_the_time_step_covers_the_cylinder_contacts(cylinder):
         target=1e6, gain=0.8, max_speed=0.0)
     before = model.dt
     model.add_boundary(wall)
-    fit_timestep(model, p["test.timestep_safety"])
+    set_timestep(model, p)
     assert model.dt < before
     with pytest.raises(InputError, match="test.timestep"):
-        fit_timestep(model, 0.8, fixed=model.critical_dt)
+        set_timestep(model, {**p, "test.timestep": 1.01 * model.stability_limit()})
 
 
 def test_the_platen_servo_acts_on_the_exact_platen_forces(cylinder):

@@ -7,8 +7,9 @@ Stages, as in PFC's triaxial test (Potyondy & Cundall 2004, section 3.3):
    cylindrical wall round the side (:mod:`bpmpipe.dem.servo_wall`) are all
    servo-controlled to the confining stress sigma_3 until the axial and radial stresses
    are within ``test.servo_tolerance`` of it;
-3. axial loading: the platens close at ``test.strain_per_step`` while the cylinder's
-   servo keeps holding sigma_3, until the deviator has fallen past its peak
+3. axial loading: the platens close at the test's loading rate
+   (:func:`~bpmpipe.lab.harness.platen_speed` over the consolidated height) while the
+   cylinder's servo keeps holding sigma_3, until the deviator has fallen past its peak
    (:class:`~bpmpipe.lab.stopping.PeakWatch`).
 
 Measured during loading, from the start of stage 3: axial strain from the platen
@@ -33,7 +34,7 @@ from bpmpipe.errors import InputError, SimulationError
 from bpmpipe.lab.curves import rows_to_curves
 from bpmpipe.lab.driver import Checkpoint, Progress, Restart, run_loading
 from bpmpipe.lab.features import curve_features
-from bpmpipe.lab.harness import TestResult, build_model, run_record
+from bpmpipe.lab.harness import TestResult, build_model, platen_speed, run_record, set_timestep
 from bpmpipe.lab.stopping import PeakWatch
 from bpmpipe.specimen.genesis import Specimen
 
@@ -53,25 +54,6 @@ MAX_CONSOLIDATION_STEPS = 200_000
 def _axial_stress(force, cylinder):
     """sigma_1 from the platen forces (W, 3) over the current cross-section."""
     return 0.5 * float(force[0, 2] - force[1, 2]) / (math.pi * cylinder.radius**2)
-
-
-def fit_timestep(model, safety, fixed=None):
-    """Lower ``model.dt`` to ``safety`` times the critical step with the model's
-    boundaries in place, or check a ``fixed`` time step (the ``test.timestep``
-    parameter) against it.
-
-    Raises
-    ------
-    InputError
-        ``fixed`` is above the critical time step.
-    """
-    critical = model.estimate_critical_timestep()
-    if fixed is None:
-        model.dt = min(model.dt, safety * critical)
-    elif fixed > critical:
-        raise InputError("test.timestep", fixed,
-                         f"must be <= the critical time step {critical:.4g} s with the "
-                         "cylindrical walls in place")
 
 
 def _consolidate(model, cylinder, params, progress):
@@ -144,13 +126,13 @@ class TriaxialLoading:
         cylinder = ServoCylinder(centre=centre, radius=outer, target=sigma3,
                                  gain=params["test.servo_gain"], max_speed=0.0)
         model.add_boundary(cylinder)
-        fit_timestep(model, params["test.timestep_safety"], params["test.timestep"])
+        set_timestep(model, params)  # with the platens' and the cylinder's contacts
         cylinder.max_speed = SERVO_MAX_TRAVEL * r_min / model.dt
         consolidation_steps = (_consolidate(model, cylinder, params, progress)
                                if sigma3 > 0 else 0)
         w = model.walls
         height0 = float(w.point[1, 2] - w.point[0, 2])
-        speed = 0.5 * params["test.strain_per_step"] * height0 / model.dt
+        speed = platen_speed(params, height0, model.dt)
         w.velocity[0] = [0.0, 0.0, speed]
         w.velocity[1] = [0.0, 0.0, -speed]
         return cls(cylinder, sigma3, height0, cylinder.radius, consolidation_steps)
@@ -232,8 +214,8 @@ def run_triaxial(specimen: Specimen, params: dict, progress: Callable[[str], Non
     Raises
     ------
     InputError
-        The specimen is not a cylinder, or ``test.timestep`` is above the critical time
-        step with the cylinder in place.
+        The specimen is not a cylinder, or ``test.timestep`` is above the stability
+        limit with the cylinder in place.
     """
     shape = specimen.attrs.get("shape")
     if shape != "cylinder":
