@@ -97,7 +97,7 @@ SPECS = {
     "specimen.seed": Spec(1, "", "packing seed", low=0, low_open=False, kind=int),
     # --- virtual UCS test
     "test.strain_per_transit": _pos(
-        3.3e-5, "1", "loading rate: strain imposed while a P-wave crosses the specimen "
+        6.6e-5, "1", "loading rate: strain imposed while a P-wave crosses the specimen "
         "(height, or the disc's diameter) once, t_p = length * sqrt(density / "
         "bond.effective_modulus); independent of the time step"),
     "test.strain_per_step": _pos(None, "1", "expert override of the loading rate: strain "

@@ -77,7 +77,8 @@ def test_default_test_is_brittle(default_run):
 def test_halving_the_default_rate_changes_ucs_by_less_than_two_percent(
         default_specimen, default_params, default_run):
     p = dict(default_params)
-    slow = ucs(default_specimen, p, test__strain_per_step=0.5 * p["test.strain_per_step"],
+    slow = ucs(default_specimen, p,
+               test__strain_per_transit=0.5 * p["test.strain_per_transit"],
                test__sample_every=2 * p["test.sample_every"])
     change = slow.responses["ucs_pa"] / default_run.responses["ucs_pa"] - 1.0
     assert abs(change) < 0.02
