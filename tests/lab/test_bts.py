@@ -89,7 +89,7 @@ def cli_run(tmp_path_factory):
         code = run_cli(mp, ["bts", "--specimen", folder / "disc.nc", "--out",
                             folder / "run.nc", "--cracks", folder / "cracks.png", "--plot",
                             folder / "curve.png", "--vtk", folder / "vtk", "--vtk-every",
-                            10000, "--json", "--quiet"])
+                            2000, "--json", "--quiet"])
     assert code == 0
     return folder, specimen, json.loads(out.getvalue())
 
@@ -121,7 +121,7 @@ def test_bts_writes_crack_picture_curve_plot_and_vtk_series(cli_run):
         assert (folder / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     series = ET.parse(folder / "vtk" / "bts.pvd").getroot()
     files = [d.get("file") for d in series.iter("DataSet")]
-    assert len(files) >= 3  # first sample, every 10000 steps, final state
+    assert len(files) >= 3  # first sample, every 2000 steps, final state
     last = read_vtu(folder / "vtk" / files[-1])
     assert len(last["radius"]) == specimen.count
     broken = int(np.isin(last["break_mode"], (1, 2)).sum())
