@@ -40,8 +40,10 @@ from bpmpipe.specimen.genesis import Specimen
 
 #: servo walls move at most this fraction of the smallest radius per step: fast enough to
 #: push in the few balls that stand proud of the relaxed surface and to follow the
-#: dilation at failure, slow enough that a wall never jumps into a ball
-SERVO_MAX_TRAVEL = 1.0e-4
+#: dilation at failure, slow enough that a wall never jumps into a ball (at the default
+#: rate and step, 1e-4 capped the cylinder at collapse and sigma_3 strayed 2.0 % at
+#: 5 MPa; 1e-3 holds it within 1.4 %)
+SERVO_MAX_TRAVEL = 1.0e-3
 #: features read off the deviator curve that are reported as total axial stress sigma_1
 SIGMA1_FEATURES = ("sigma_cc_pa", "sigma_ci_pa", "sigma_cd_pa", "residual_pa",
                    "sigma_ci_breaks_pa")
