@@ -21,6 +21,7 @@ FAKE_SNAKEMAKE = f"""#!{sys.executable}
 # stand-in for Snakemake: logs its arguments, refuses a locked folder, locks it while it
 # runs (FAKE_SLEEP seconds), unlocks it at the end; --unlock removes the locks
 import json, os, sys, time
+from pathlib import Path
 locks = Path(".snakemake/locks")
 with open("calls.jsonl", "a") as log:
     log.write(json.dumps(sys.argv[1:]) + "\\n")
