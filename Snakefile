@@ -1,6 +1,6 @@
 # bpmpipe calibration campaign: CCD -> virtual UCS tests -> response surfaces -> optimum
 # -> validation on fresh seeds -> report.  See config/config.yaml (the user manual) and
-# DESIGN.md sections 7-10.
+# docs/design.md §7-§10.
 #
 #   make run      = .venv/bin/python -m bpmpipe.campaign run    (default campaign)
 #   make run-ci   = .venv/bin/python -m bpmpipe.campaign run --workflow-profile profiles/ci

@@ -1,7 +1,7 @@
 # =====================================================================================
 # bpmpipe calibration campaign: the default campaign, and the user manual of its config.
 #
-# What a campaign does (see DESIGN.md sections 7-10):
+# What a campaign does (see docs/design.md §7-§10):
 #   1. builds a central composite design (CCD) over the `factors` below,
 #   2. packs one specimen per seed and runs one virtual UCS test per design point,
 #   3. fits quadratic response surfaces for UCS, Young's modulus and Poisson's ratio,

@@ -1,4 +1,4 @@
-# Lac du Bonnet granite: the reference rock of bpmpipe (DESIGN §12), as summary values.
+# Lac du Bonnet granite: the reference rock of bpmpipe (docs/design.md §12), as summary values.
 #
 # Format: bpmpipe-lab/1 (docs/virtual-lab.md; schema src/bpmpipe/lab/labdata.schema.json).
 # Print what it says with:  bpmpipe lab show config/lab/lac_du_bonnet.yaml
@@ -10,7 +10,7 @@
 # unknown, `lab show` reports each mean and sd as stated.
 format: bpmpipe-lab/1
 rock: Lac du Bonnet granite
-source: Martin (1993), as cited by Potyondy & Cundall (2004); DESIGN §12
+source: Martin (1993), as cited by Potyondy & Cundall (2004); docs/design.md §12
 notes: >-
   sigma_ci is the approximate crack-initiation stress 0.4 UCS quoted with these figures,
   not a measured mean; it carries no sd.

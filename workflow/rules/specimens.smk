@@ -3,7 +3,7 @@
 #
 # Before the fan-out, one job compiles every numba kernel into the cache (`bpmpipe
 # warmup`), so that parallel jobs load the cache instead of all compiling into it at once
-# (DESIGN section 6).  It reruns when the bpmpipe code version changes, and it is an
+# (docs/design.md §6).  It reruns when the bpmpipe code version changes, and it is an
 # ancient() input: its timestamp never makes a finished job rerun.  (Keep warmup.json:
 # if it is deleted, every job that depends on it reruns.)
 

@@ -6,5 +6,5 @@ One module per stage (:mod:`~bpmpipe.campaign.design`, :mod:`~bpmpipe.campaign.s
 :mod:`~bpmpipe.campaign.report`), the configuration (:mod:`~bpmpipe.campaign.config`),
 where files live (:mod:`~bpmpipe.campaign.layout`), progress
 (:mod:`~bpmpipe.campaign.tracking`) and the command-line subcommands
-(:func:`bpmpipe.campaign.commands.register`).
+(:func:`bpmpipe.cli.campaign.register`).
 """

@@ -21,10 +21,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import jsonschema
-import yaml
 
 from bpmpipe.campaign.design import design_table, validation_seeds
 from bpmpipe.campaign.layout import PHYSICS_SECTIONS, SPECIMEN_SECTIONS
+from bpmpipe.data.yamlio import load_yaml
 from bpmpipe.errors import FileInputError, InputError
 from bpmpipe.params import SPECS, flatten, resolve
 from bpmpipe.rsm.terms import quadratic_terms
@@ -117,7 +117,7 @@ class Campaign:
 def load_schema(path):
     """Read the JSON schema (YAML form) of a campaign configuration."""
     try:
-        return yaml.safe_load(Path(path).read_text())
+        return load_yaml(Path(path))
     except OSError as error:
         raise FileInputError("schema", path, error.strerror or str(error)) from None
 

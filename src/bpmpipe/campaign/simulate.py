@@ -40,7 +40,9 @@ from pathlib import Path
 import xarray as xr
 
 from bpmpipe.data.atomic import atomic_path, write_text_atomic
+from bpmpipe.data.netcdf import netcdf_attrs
 from bpmpipe.data.provenance import provenance
+from bpmpipe.data.runfile import RUN_FORMAT_VERSION, RUN_KIND
 from bpmpipe.errors import FileInputError, SimulationError
 from bpmpipe.params import load_config_sections, resolve
 
@@ -198,7 +200,8 @@ def write_failed_run(path, *, params, seed, ranks, exit_code, message):
     every parameter, provenance), so :func:`bpmpipe.data.runfile.read_run` reads it,
     plus ``status = "failed"``, ``exit_code`` and ``failure_message``.
     """
-    attrs = {"test": "ucs", "status": "failed", "exit_code": int(exit_code),
+    attrs = {**netcdf_attrs(RUN_KIND, RUN_FORMAT_VERSION),
+             "test": "ucs", "status": "failed", "exit_code": int(exit_code),
              "failure_message": message, "parameters_json": json.dumps(params, sort_keys=True)}
     attrs.update({key: "null" if value is None else value for key, value in params.items()})
     attrs.update(provenance(params, seed=seed, ranks=ranks))

@@ -19,7 +19,6 @@ import math
 from pathlib import Path
 
 import pandas as pd
-import yaml
 
 from bpmpipe.campaign.collect import STATUS_DONE
 from bpmpipe.campaign.design import factor_names, read_design, validation_seeds
@@ -27,6 +26,7 @@ from bpmpipe.campaign.layout import CampaignLayout
 from bpmpipe.campaign.optimize import validation_settings
 from bpmpipe.campaign.simulate import read_error
 from bpmpipe.data.runfile import read_run
+from bpmpipe.data.yamlio import load_yaml
 from bpmpipe.errors import FileInputError
 
 #: the stages of a campaign and the file that shows each is finished
@@ -120,7 +120,7 @@ def validation_plan(layout, design):
     reachable (then the campaign makes no validation run).
     """
     try:
-        record = yaml.safe_load(Path(layout.record).read_text())
+        record = load_yaml(Path(layout.record))
     except FileNotFoundError:
         return [], {}
     validation = record["validation"]

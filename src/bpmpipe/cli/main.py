@@ -131,7 +131,7 @@ def _add_lab_data(sub):
 
 def build_parser():
     """The ``bpmpipe`` parser; each subcommand sets ``func(args)`` returning the exit code."""
-    from bpmpipe.campaign.commands import register as register_campaign
+    from bpmpipe.cli.campaign import register as register_campaign
 
     parser = argparse.ArgumentParser(
         prog="bpmpipe",
