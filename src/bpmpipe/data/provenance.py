@@ -1,7 +1,9 @@
-"""Provenance recorded with every run: versions, git commit, host, config hash."""
+"""Provenance recorded with every run: versions, git commit, host, config hash, and the
+SLURM job it ran in (if any)."""
 
 import hashlib
 import json
+import os
 import platform
 import socket
 import subprocess
@@ -47,9 +49,13 @@ def provenance(params: dict, *, seed: int, ranks: int = 1) -> dict[str, object]:
     seed : int
         The packing seed of the specimen.
     ranks : int
-        MPI ranks the run used.
+        MPI ranks the run used (``COMM_WORLD.size`` of a decomposed run).
+
+    Under SLURM the record also holds ``slurm_job_id`` and ``slurm_ntasks`` (the job's
+    ``SLURM_JOB_ID`` and ``SLURM_NTASKS``), so a run file says which cluster job made it
+    and how many tasks that job was given (tests/slurm compares them with ``ranks``).
     """
-    return {
+    record = {
         "bpmpipe_version": bpmpipe.__version__,
         "git_commit": git_commit(),
         "config_hash": config_hash(params),
@@ -61,3 +67,7 @@ def provenance(params: dict, *, seed: int, ranks: int = 1) -> dict[str, object]:
         "numba_version": numba.__version__,
         "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
     }
+    for key, variable in (("slurm_job_id", "SLURM_JOB_ID"), ("slurm_ntasks", "SLURM_NTASKS")):
+        if os.environ.get(variable):
+            record[key] = os.environ[variable]
+    return record
