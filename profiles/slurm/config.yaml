@@ -1,26 +1,49 @@
-# SLURM profile (snakemake-executor-plugin-slurm): each simulation is one SLURM job.
-#   .venv/bin/python -m bpmpipe.campaign run --workflow-profile profiles/slurm
-# (the campaign launcher, as make run: one campaign per folder, resumes after a kill)
-# Settings measured on this machine class (../shared/notes/snakemake-slurm.md):
-# - rules with an `mpi` resource are submitted as `sbatch --ntasks={tasks}` and their
-#   command starts MPI itself (`bpmpipe simulate` runs `{mpi} -n {tasks} bpmpipe ucs`);
-# - CPUs requested are threads x tasks, so the MPI rules ask for 1 CPU per task (their
-#   `threads: run.ranks` is for local runs, jobs x ranks <= cores; cpus_per_task below
-#   takes its place here);
-# - without slurmdbd sacct never reports completion: poll with squeue;
-# - bookkeeping rules (config, design, collect, fit, optimize, report) are `localrules`
-#   in the Snakefile and run on the submitting host.
-# SIGINT cancels the submitted jobs; after SIGKILL, `scancel` them before resuming.
+# SLURM profile (snakemake-executor-plugin-slurm): each simulation is one SLURM job of
+# run.ranks MPI tasks; bookkeeping rules run on the submitting host.  docs/slurm.md.
+#
+#   .venv/bin/python profiles/slurm/run.py [snakemake args]      # start, and resume
+#
+# run.py = the campaign launcher (`python -m bpmpipe.campaign run --workflow-profile
+# profiles/slurm`: one campaign per folder, a killed campaign's stale lock removed), after
+# cancelling the SLURM jobs a killed campaign of this folder left behind (SIGKILL orphans
+# them).  Use it as the workflow profile (--workflow-profile), as run.py does.
+#
+# Partition, account, wall time and memory of every job come from these environment
+# variables, read when the campaign starts (defaults in brackets):
+#   BPMPIPE_SLURM_PARTITION       [the cluster's default partition]
+#   BPMPIPE_SLURM_ACCOUNT         [your default account; the plugin guesses it with sacct]
+#   BPMPIPE_SLURM_RUNTIME         wall time of a job, minutes [120]
+#   BPMPIPE_SLURM_MEM_MB_PER_CPU  memory per CPU (= per MPI rank), MB [2000]
+# (or give --default-resources / --set-resources: they replace these keys).
+#
+# Settings measured on this machine class (docs/slurm.md):
+# - rules with an `mpi` resource (simulate, validation_run) are submitted as
+#   `sbatch --ntasks={tasks}` with tasks = run.ranks, and their command starts MPI itself
+#   (`bpmpipe simulate` runs `{mpi} -n {tasks} bpmpipe ucs`).  The plugin refuses an
+#   `mpi` job of 1 task: use run.ranks >= 2 with this profile;
+# - CPUs requested are tasks x cpus_per_task, and cpus_per_task defaults to the rule's
+#   threads (= run.ranks, for local runs): so the MPI rules ask for 1 CPU per task;
+# - without slurmdbd sacct never reports completion: poll with squeue (works with
+#   accounting too; MinJobAge must exceed 3 x the first status-check delay);
+# - job names are bpmpipe_<run uuid> (slurm-jobname-prefix): run.py finds this campaign's
+#   orphans by that name and their working folder;
+# - SLURM logs: .snakemake/slurm_logs/rule_<rule>/<wildcards>/<jobid>.log (kept for jobs
+#   that succeed too); a failed job's log path is in Snakemake's error message.
 executor: slurm
-jobs: 64
+jobs: 100
 slurm-status-command: squeue
+slurm-jobname-prefix: bpmpipe
+slurm-keep-successful-logs: true
 rerun-incomplete: true
 keep-going: true
 printshellcmds: true
+show-failed-logs: true
 latency-wait: 60
 default-resources:
-  runtime: 120
-  mem_mb_per_cpu: 2000
+  slurm_partition: "__import__('os').environ.get('BPMPIPE_SLURM_PARTITION', '')"
+  slurm_account: "__import__('os').environ.get('BPMPIPE_SLURM_ACCOUNT', '')"
+  runtime: "int(__import__('os').environ.get('BPMPIPE_SLURM_RUNTIME', '120'))"
+  mem_mb_per_cpu: "int(__import__('os').environ.get('BPMPIPE_SLURM_MEM_MB_PER_CPU', '2000'))"
 set-resources:
   simulate:
     cpus_per_task: 1
