@@ -51,9 +51,10 @@ def provenance(params: dict, *, seed: int, ranks: int = 1) -> dict[str, object]:
     ranks : int
         MPI ranks the run used (``COMM_WORLD.size`` of a decomposed run).
 
-    Under SLURM the record also holds ``slurm_job_id`` and ``slurm_ntasks`` (the job's
-    ``SLURM_JOB_ID`` and ``SLURM_NTASKS``), so a run file says which cluster job made it
-    and how many tasks that job was given (tests/slurm compares them with ``ranks``).
+    Under SLURM the record also holds ``slurm_job_id`` (``SLURM_JOB_ID``) and
+    ``slurm_ntasks``, the tasks of that job (:func:`slurm_ntasks`), so a run file says
+    which cluster job made it and how many tasks it was given (tests/slurm compares
+    them with ``ranks``).
     """
     record = {
         "bpmpipe_version": bpmpipe.__version__,
@@ -67,7 +68,27 @@ def provenance(params: dict, *, seed: int, ranks: int = 1) -> dict[str, object]:
         "numba_version": numba.__version__,
         "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
     }
-    for key, variable in (("slurm_job_id", "SLURM_JOB_ID"), ("slurm_ntasks", "SLURM_NTASKS")):
-        if os.environ.get(variable):
-            record[key] = os.environ[variable]
+    job_id = os.environ.get("SLURM_JOB_ID")
+    if job_id:
+        record["slurm_job_id"] = job_id
+        record["slurm_ntasks"] = slurm_ntasks(job_id)
     return record
+
+
+def slurm_ntasks(job_id: str) -> int:
+    """Tasks of SLURM job ``job_id``: ``SLURM_NTASKS``, else ``scontrol``'s NumTasks, else -1.
+
+    The Snakemake SLURM job step removes ``SLURM_NTASKS`` from its jobs' environment, so
+    the job is asked for it (one ``scontrol show job`` per run file written).
+    """
+    if os.environ.get("SLURM_NTASKS", "").isdigit():
+        return int(os.environ["SLURM_NTASKS"])
+    try:
+        text = subprocess.run(["scontrol", "show", "job", "--oneliner", job_id],
+                              capture_output=True, text=True, timeout=20, check=True).stdout
+    except (OSError, subprocess.SubprocessError):
+        return -1
+    for field in text.split():
+        if field.startswith("NumTasks=") and field[9:].isdigit():
+            return int(field[9:])
+    return -1
