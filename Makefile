@@ -8,7 +8,7 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 # one BLAS thread per process: runs and ranks are the parallelism (threads only contend)
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: setup run run-ci run-ucs figures test test-slow lint bench clean
+.PHONY: setup run run-ci run-ucs figures test test-slow test-slurm lint bench clean
 
 setup: $(STAMP)
 
@@ -40,10 +40,18 @@ figures: setup
 	$(BIN)/python -m bpmpipe.figures
 
 test: setup
-	$(BIN)/python -m pytest -m "not slow"
+	$(BIN)/python -m pytest -m "not slow and not slurm"
 
 test-slow: setup
 	$(BIN)/python -m pytest -m slow
+
+# the ci campaign through profiles/slurm (2-rank MPI jobs) against a running SLURM, vs the
+# local ci campaign (docs/slurm.md); fails if no SLURM is up.  On one machine, as root:
+#   bash ci/slurm-up.sh && make test-slurm; bash ci/slurm-down.sh
+test-slurm: setup
+	$(BIN)/python -c 'import snakemake_executor_plugin_slurm' 2>/dev/null \
+	  || $(BIN)/python -m pip install --quiet -e '.[test,mpi,slurm]'
+	BPMPIPE_REQUIRE_SLURM=1 $(BIN)/python -m pytest -m slurm -s tests/slurm
 
 lint: setup
 	$(BIN)/ruff check src tests
