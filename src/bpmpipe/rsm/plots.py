@@ -4,13 +4,19 @@ Figures are drawn on :class:`matplotlib.figure.Figure` objects rendered by the A
 canvas, never through ``pyplot``: no global backend is switched, nothing is shown, and
 each file is written atomically (:func:`bpmpipe.data.atomic.atomic_path`).  Every
 function returns the path it wrote.
+
+The files are palette PNG at :data:`DPI` (:mod:`bpmpipe.viz.png`): a one-panel figure is
+576 px wide, the width the campaign report shows it at, and about 15 kB.  Responses in
+Pa are drawn in engineering units (:data:`RESPONSE_AXIS_UNITS`: UCS in MPa, E in GPa).
 """
 
+import io
 from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter
 from scipy import stats
 
 from bpmpipe.data.atomic import atomic_path
@@ -23,9 +29,14 @@ from bpmpipe.rsm.effects import (
     standardized_effects,
     strongest_factors,
 )
+from bpmpipe.viz.png import compact_png
 
-#: resolution of the PNG files
-DPI = 120
+#: resolution of the PNG files (a 6.4-inch one-panel figure: 576 px, its size in the report)
+DPI = 90
+
+#: axis unit and scale from SI of the responses in Pa (the campaign report's
+#: bpmpipe.campaign.report.DISPLAY_UNITS: stress in MPa, modulus in GPa)
+RESPONSE_AXIS_UNITS = {"ucs": ("MPa", 1e-6), "young": ("GPa", 1e-9)}
 
 #: most interaction panels drawn by :func:`interaction_plot`
 MAX_INTERACTION_PANELS = 6
@@ -59,7 +70,7 @@ def main_effects_plot(fit, path, span=1.0):
     for name, curve in data.groupby("factor", sort=False):
         axes.plot(curve["coded"], curve["mean"], label=name)
     axes.set_xlabel("coded factor level (others at centre)")
-    axes.set_ylabel(fit.model.response)
+    _response_axis(axes.yaxis, fit.model.response)
     axes.set_title(f"Main effects: {fit.model.response}")
     axes.legend(fontsize="small")
     return _save(figure, path)
@@ -89,7 +100,7 @@ def interaction_plot(fit, path, pairs=None, span=1.0):
         for level, curve in data.groupby("other_level"):
             axes.plot(curve["coded"], curve["mean"], label=f"{other} = {level:+g}")
         axes.set_xlabel(f"{factor} (coded)")
-        axes.set_ylabel(model.response)
+        _response_axis(axes.yaxis, model.response)
         axes.legend(fontsize="small")
     figure.suptitle(f"Interactions: {model.response}")
     return _save(figure, path)
@@ -106,7 +117,8 @@ def contour_plot(fit, path, factors=None, span=1.0):
     filled = axes.contourf(x_levels, y_levels, mean, levels=CONTOUR_LEVELS, cmap="viridis")
     axes.contour(x_levels, y_levels, mean, levels=CONTOUR_LEVELS, colors="k",
                  linewidths=0.4)
-    figure.colorbar(filled, ax=axes, label=fit.model.response)
+    figure.colorbar(filled, ax=axes, label=_response_label(fit.model.response),
+                    format=_response_formatter(fit.model.response))
     axes.scatter(fit.coded[x_factor], fit.coded[y_factor], color="w", edgecolors="k",
                  s=18, label="runs")
     axes.set_xlim(-span, span)
@@ -125,8 +137,8 @@ def predicted_vs_actual_plot(fit, path):
     axes.scatter(observed, fitted, color="tab:blue", s=18)
     limits = [min(observed.min(), fitted.min()), max(observed.max(), fitted.max())]
     axes.plot(limits, limits, color="k", linewidth=0.8)
-    axes.set_xlabel(f"observed {fit.model.response}")
-    axes.set_ylabel(f"predicted {fit.model.response}")
+    _response_axis(axes.xaxis, fit.model.response, "observed ")
+    _response_axis(axes.yaxis, fit.model.response, "predicted ")
     axes.set_title(f"Predicted vs actual (R² = {fit.statistics['r_squared']:.3f})")
     return _save(figure, path)
 
@@ -136,13 +148,16 @@ def residual_plots(fit, path):
     diagnostics = fit.diagnostics
     studentized = diagnostics["studentized_residual"].to_numpy()
     figure, (versus_fitted, versus_order, qq) = _figure(panels=3)
-    panels = ((versus_fitted, diagnostics["fitted"], "fitted (natural scale)"),
+    panels = ((versus_fitted, diagnostics["fitted"], None),
               (versus_order, np.arange(1, len(studentized) + 1), "run (table order)"))
     for axes, x, label in panels:
         axes.scatter(x, studentized, color="tab:blue", s=14)
         for level in (-OUTLIER_STUDENTIZED, 0.0, OUTLIER_STUDENTIZED):
             axes.axhline(level, color="k" if level == 0 else "tab:red", linewidth=0.8)
-        axes.set_xlabel(label)
+        if label is None:
+            _response_axis(axes.xaxis, fit.model.response, "fitted ")
+        else:
+            axes.set_xlabel(label)
         axes.set_ylabel("studentized residual")
     (theoretical, ordered), (slope, intercept, _) = stats.probplot(studentized)
     qq.scatter(theoretical, ordered, color="tab:blue", s=14)
@@ -170,9 +185,34 @@ def _figure(panels=None):
     return figure, axes[:panels]
 
 
+def _response_label(response, prefix=""):
+    """Axis label of ``response`` with its unit: "observed ucs [MPa]"."""
+    unit = RESPONSE_AXIS_UNITS.get(response)
+    return f"{prefix}{response}" + (f" [{unit[0]}]" if unit else "")
+
+
+def _response_formatter(response):
+    """Tick labels of ``response`` (values in SI) in its axis unit; None for a ratio."""
+    if response not in RESPONSE_AXIS_UNITS:
+        return None
+    scale = RESPONSE_AXIS_UNITS[response][1]
+    return FuncFormatter(lambda value, _position: f"{value * scale:.4g}")
+
+
+def _response_axis(axis, response, prefix=""):
+    """Label ``axis`` (an x or y axis) with ``response`` and its unit, ticks scaled."""
+    axis.set_label_text(_response_label(response, prefix))
+    formatter = _response_formatter(response)
+    if formatter is not None:
+        axis.set_major_formatter(formatter)
+
+
 def _save(figure, path):
-    """Write ``figure`` to ``path`` as PNG, atomically; return the path."""
+    """Write ``figure`` to ``path`` as palette PNG (:func:`compact_png`), atomically;
+    return the path."""
     path = Path(path)
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=DPI)
     with atomic_path(path) as tmp:
-        figure.savefig(tmp, format="png", dpi=DPI)
+        Path(tmp).write_bytes(compact_png(buffer.getvalue()))
     return path
