@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 import shutil
 from pathlib import Path
 
@@ -22,7 +23,14 @@ from bpmpipe.campaign.layout import (
     SENSITIVITY_FIGURES,
 )
 from bpmpipe.campaign.optimize import validation_settings
-from bpmpipe.campaign.report import report_input_files, report_inputs, write_report
+from bpmpipe.campaign.report import (
+    DISPLAY_UNITS,
+    fmt,
+    in_units,
+    report_input_files,
+    report_inputs,
+    write_report,
+)
 from bpmpipe.campaign.tracking import campaign_status, run_table
 from bpmpipe.rsm import read_model
 from conftest import DEFAULT_CONFIG
@@ -171,6 +179,48 @@ def test_report_is_self_contained_and_names_the_failed_run(reached):
         assert heading in page, heading
     assert "<b>a03</b>" in page and "kinetic energy diverged at step 812" in page
     assert "src='http" not in page and "src=\"http" not in page
+
+
+def test_report_answers_first_in_engineering_units(reached):
+    """The four questions on top, the pick in MPa/GPa/degrees; long tables collapsed,
+    every table in its own scroll box; no raw SI stress outside the configuration."""
+    _, layout = reached
+    page = Path(layout.report).read_text()
+    sections = re.findall(r"<section id='([\w-]+)'>", page)
+    assert sections[0] == "answers"
+    answers = page[page.index("<section id='answers'>"):page.index("</section>")]
+    for question in ("What micro-parameters do I use?", "How well do they reproduce my rock?",
+                     "How sure are we?", "What does the model still get wrong?"):
+        assert question in answers, question
+    assert "not yet part of bpmpipe" in answers
+    optimum = json.loads(Path(layout.optimum).read_text())
+    natural = optimum["pick"]["natural"]
+    assert f"{natural['bond.tensile_strength'] / 1e6:.4g} MPa" in answers
+    assert f"{natural['bond.effective_modulus'] / 1e9:.4g} GPa" in answers
+    assert f"{natural['bond.friction_angle']:.4g}°" in answers
+    assert "goal met" in answers and "200 MPa" in answers
+    assert page.count("<table>") == page.count("<div class='scroll'><table>")
+    for collapsed in ("Design table", "Run table", "Terms eliminated", "Family of solutions"):
+        assert f"<details><summary>{collapsed}" in page, collapsed
+    text = re.sub(r"<pre>.*?</pre>|src='data:[^']*'", "", page, flags=re.S)
+    assert not re.search(r"\d\.\d*e\+(0[6-9]|1[01])\b", text)  # e.g. 1.375e+08 (Pa)
+
+
+def test_report_units_helper():
+    assert fmt("bond.tensile_strength", 1.375e8) == "137.5 MPa"
+    assert fmt("bond.effective_modulus", 7.5e10) == "75 GPa"
+    assert fmt("ucs", 2.0e8) == "200 MPa" and fmt("young_pa", 6.9e10) == "69 GPa"
+    assert fmt("bond.friction_angle", 30.0) == "30°"
+    assert fmt("specimen.diameter", 0.05) == "50 mm"
+    assert fmt("poisson", 0.23456) == "0.2346" and fmt("bond.stiffness_ratio", 2.5) == "2.5"
+    assert fmt("ucs", None) == "-" and fmt("ucs", math.nan) == "-"
+    assert fmt("bond.cohesion", 1.375e8, with_unit=False) == "137.5"
+    frame = in_units(pd.DataFrame({"run": ["f01"], "bond.cohesion": [1.375e8],
+                                   "coded.bond.cohesion": [-1.0], "predicted.young": [6.9e10]}))
+    assert list(frame.columns) == ["run", "bond.cohesion [MPa]", "coded.bond.cohesion",
+                                   "predicted.young [GPa]"]
+    assert frame.iloc[0].tolist() == ["f01", pytest.approx(137.5), -1.0, pytest.approx(69.0)]
+    assert set(DISPLAY_UNITS) >= {"stress", "modulus", "angle", "length"}
 
 
 def test_runs_and_status_list_every_run(reached):

@@ -1,11 +1,20 @@
 """The campaign report: one self-contained HTML page (images embedded as base64 PNG).
 
-Contents, in order: summary (targets, pick, validation, fit quality, what governs each
-response), design, run status (failed runs and why), stress-strain curves, per response
-the fit (statistics, ANOVA, coefficients, predicted vs actual, residuals) and the
-sensitivity (Pareto, main effects, interactions, contours), the calibration (pick,
+Questions first: the top of the page answers what micro-parameters to use (the pick),
+how well they reproduce the rock (validation: target against observed mean), how sure
+that is (the intervals) and what the model still gets wrong (not yet diagnosed by
+bpmpipe: the page says so).  Then the evidence, in order: fit quality and what governs
+each response, design, run status (failed runs and why), stress-strain curves, per
+response the fit (statistics, ANOVA, coefficients, predicted vs actual, residuals) and
+the sensitivity (Pareto, main effects, interactions, contours), the calibration (pick,
 predictions with intervals, family of solutions, or why the targets were not reachable),
-the validation, and provenance (configuration, versions, commits, hosts).
+the validation, the crack patterns and provenance (configuration, versions, commits,
+hosts).  Long tables are collapsed (``<details>``), every table scrolls inside its own
+box, figures are palette PNG sized for their display (:mod:`bpmpipe.viz.png`).
+
+Every value a person reads is in engineering units (MPa, GPa, degrees, mm; 4
+significant digits) through one helper, :func:`fmt` and its table
+:data:`DISPLAY_UNITS`; the data files and JSON stay in SI.
 
 The report reads exactly the files :func:`report_inputs` lists (the Snakefile declares
 them as the report rule's inputs, and ``bpmpipe report`` refuses any other list): the
@@ -16,7 +25,6 @@ are the stages' own, except the stress-strain plot and the crack patterns drawn 
 
 import base64
 import html
-import io
 import json
 import math
 from datetime import UTC, datetime
@@ -36,7 +44,7 @@ from bpmpipe.campaign.layout import (
     SENSITIVITY_FIGURES,
     CampaignLayout,
 )
-from bpmpipe.campaign.optimize import RESPONSE_UNITS, read_optimum
+from bpmpipe.campaign.optimize import read_optimum
 from bpmpipe.campaign.tracking import dataset_outcome, file_outcome, runs_frame
 from bpmpipe.data.atomic import write_text_atomic
 from bpmpipe.data.runfile import read_run
@@ -44,6 +52,7 @@ from bpmpipe.errors import InputError
 from bpmpipe.params import SPECS
 from bpmpipe.specimen.io import load_specimen
 from bpmpipe.viz.crack_png import crack_figure
+from bpmpipe.viz.png import compact_png, figure_png
 
 #: colours of the point types in the curve plot
 POINT_COLOURS = {"factorial": "tab:blue", "axial": "tab:orange", "centre": "tab:green"}
@@ -65,17 +74,99 @@ FIGURE_TITLES = {
 }
 
 STYLE = """
-body { font-family: sans-serif; max-width: 1200px; margin: 2em auto; color: #222; }
+body { font-family: sans-serif; max-width: 1200px; margin: 2em auto; padding: 0 1em;
+       color: #222; }
 h1, h2, h3 { color: #234; } h2 { border-bottom: 1px solid #ccc; padding-top: 0.5em; }
-table { border-collapse: collapse; margin: 0.5em 0 1em; font-size: 0.85em; }
+.scroll { max-width: 100%; overflow-x: auto; margin: 0.5em 0 1em; }
+table { border-collapse: collapse; font-size: 0.85em; }
 th, td { border: 1px solid #ccc; padding: 2px 6px; text-align: right; }
 th { background: #eef; } td:first-child, th:first-child { text-align: left; }
 tr.failed td { background: #fdd; } .bad { color: #a00; font-weight: bold; }
-.good { color: #060; font-weight: bold; } img { max-width: 100%; border: 1px solid #eee; }
+.good { color: #060; font-weight: bold; }
+img { max-width: 100%; height: auto; border: 1px solid #eee; }
 pre { background: #f6f6f6; padding: 0.5em; overflow-x: auto; font-size: 0.8em; }
-.figures { display: flex; flex-wrap: wrap; gap: 1em; } .figures figure { margin: 0; width: 48%; }
-figcaption { font-size: 0.85em; color: #555; }
+.figures { display: grid; grid-template-columns: repeat(auto-fill, minmax(420px, 1fr));
+           gap: 1em; }
+figure { margin: 0; } figcaption { font-size: 0.85em; color: #555; }
+figure.wide img { max-width: 800px; width: 100%; }
+#answers { background: #f4f7fb; border: 1px solid #cdd; padding: 0.2em 1em 0.5em; }
+#answers h2 { border: none; } #answers h3 { margin: 0.8em 0 0.2em; }
+#answers p { margin: 0.2em 0; }
+details { margin: 0.5em 0; } summary { cursor: pointer; color: #234; }
+.muted { color: #666; }
+@media print {
+  body { max-width: none; margin: 0; font-size: 10pt; }
+  .figures { grid-template-columns: 1fr 1fr; }
+  figure, table, #answers { break-inside: avoid; }
+  .scroll { overflow: visible; }
+  figure.wide img { max-width: 100%; }
+}
 """
+
+#: how a person reads each kind of quantity: display unit and scale from SI (the data
+#: files and JSON stay in SI); the one table behind every number of the report
+DISPLAY_UNITS = {
+    "stress": ("MPa", 1e-6),
+    "modulus": ("GPa", 1e-9),
+    "angle": ("°", 1.0),
+    "length": ("mm", 1e3),
+    "ratio": ("", 1.0),
+}
+
+#: significant digits of a value in the report
+DIGITS = 4
+
+#: the kind of quantity of each response (by response name and dataset variable)
+RESPONSE_QUANTITIES = {"ucs": "stress", "young": "modulus", "poisson": "ratio",
+                       "ucs_pa": "stress", "young_pa": "modulus"}
+
+#: the kind of quantity of an SI unit of :data:`bpmpipe.params.SPECS`
+SI_QUANTITIES = {"Pa": "stress", "deg": "angle", "m": "length", "1": "ratio"}
+
+
+def quantity(name):
+    """The kind of quantity (a key of :data:`DISPLAY_UNITS`) of a response, parameter
+    or factor ``name`` (``predicted.<response>`` too), or None when it has none."""
+    name = str(name).removeprefix("predicted.")
+    if name in RESPONSE_QUANTITIES:
+        return RESPONSE_QUANTITIES[name]
+    spec = SPECS.get(name)
+    if spec is None:
+        return None
+    kind = SI_QUANTITIES.get(spec.unit)
+    return "modulus" if kind == "stress" and "modulus" in name else kind
+
+
+def unit(name):
+    """The display unit of ``name`` ("" for a ratio or an unknown name)."""
+    return DISPLAY_UNITS.get(quantity(name), ("", 1.0))[0]
+
+
+def fmt(name, value, with_unit=True):
+    """``value`` (SI) of quantity ``name`` as a person reads it: "137.5 MPa", "30°"."""
+    if value is None:
+        return "-"
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | float | np.number):
+        return str(value)
+    if not math.isfinite(value):
+        return "-"
+    shown, scale = DISPLAY_UNITS.get(quantity(name), ("", 1.0))
+    text = f"{float(value) * scale:.{DIGITS}g}"
+    if not (with_unit and shown):
+        return text
+    return text + shown if shown == "°" else f"{text} {shown}"
+
+
+def in_units(frame):
+    """A copy of ``frame`` whose columns of known quantities are in display units, the
+    unit in the column name ("bond.cohesion [MPa]")."""
+    frame = frame.copy()
+    for column in frame.columns:
+        shown, scale = DISPLAY_UNITS.get(quantity(column), ("", 1.0))
+        if shown and pd.api.types.is_numeric_dtype(frame[column]):
+            frame[column] = frame[column] * scale
+            frame = frame.rename(columns={column: f"{column} [{shown}]"})
+    return frame
 
 
 def report_inputs(layout, seeds):
@@ -120,6 +211,28 @@ def report_input_files(layout, seeds):
     return files
 
 
+#: the sections of the report, in order: id -> what it holds (the ids the browser test
+#: looks for; a section without content, e.g. no crack patterns, is left out)
+SECTIONS = {
+    "answers": "the four questions, answered",
+    "fit-quality": "fit quality of each response surface and what governs it",
+    "design": "the design",
+    "runs": "run status",
+    "curves": "stress-strain curves",
+    **{f"response-{response}": f"fit and sensitivity of {response}" for response in RESPONSES},
+    "calibration": "the pick and its predictions",
+    "validation": "the validation runs",
+    "cracks": "crack patterns at the calibrated parameters",
+    "provenance": "provenance",
+}
+
+#: what the last question gets until bpmpipe diagnoses it
+GAP_PLACEHOLDER = ("Not answered yet: the diagnosis of what the calibrated model still gets "
+                   "wrong (behaviours of the rock it does not reproduce, e.g. the ratio of "
+                   "tensile to compressive strength or the post-peak response) is not yet "
+                   "part of bpmpipe. Only the properties with a target (above) were checked.")
+
+
 def build_report(layout, seeds):
     """The report of the campaign of ``layout`` as an HTML string.
 
@@ -142,24 +255,32 @@ def build_report(layout, seeds):
     name = dataset.attrs.get("campaign", layout.root.name)
 
     body = [f"<h1>Calibration campaign <code>{_e(name)}</code></h1>",
-            f"<p>Report made {datetime.now(UTC).isoformat(timespec='seconds')} by bpmpipe "
-            f"{_e(bpmpipe.__version__)}; campaign folder <code>{_e(layout.root)}</code>.</p>"]
-    body += _summary(optimum, validation, fit_summary, sensitivity)
-    body += _design_section(design, dataset)
-    body += _runs_section(runs)
-    body += ["<h2>Stress-strain curves</h2>",
-             _image(_curve_png(dataset, layout, validation), "stress-strain curves"),
-             "<p>Axial stress against axial strain of every design run (colour: point "
-             "type) and of the validation runs (black). Curves end where each test "
-             "stopped.</p>"]
+            f"<p class='muted'>Report made {datetime.now(UTC).isoformat(timespec='seconds')} "
+            f"by bpmpipe {_e(bpmpipe.__version__)}; campaign folder "
+            f"<code>{_e(layout.root)}</code>. Values in MPa, GPa, degrees and mm; the data "
+            "files stay in SI.</p>"]
+    body += _section("answers", _answers(optimum, validation))
+    body.append("<h2>The evidence</h2>")
+    body += _section("fit-quality", _fit_quality(fit_summary, sensitivity))
+    body += _section("design", _design_section(design, dataset))
+    body += _section("runs", _runs_section(runs))
+    body += _section("curves", [
+        "<h2>Stress-strain curves</h2>",
+        "<figure class='wide'>" + _image(_curve_png(dataset, layout, validation),
+                                         "stress-strain curves") + "</figure>",
+        "<p>Axial stress against axial strain of every design run (colour: point "
+        "type) and of the validation runs (black). Curves end where each test "
+        "stopped.</p>"])
     for response in RESPONSES:
-        body += _response_section(response, layout, fit_summary[response],
-                                  sensitivity[response])
-    body += _calibration_section(optimum, layout)
-    body += _validation_section(validation)
-    body += _crack_section(validation, layout)
-    body += _provenance_section(dataset, record)
+        body += _section(f"response-{response}",
+                         _response_section(response, layout, fit_summary[response],
+                                           sensitivity[response]))
+    body += _section("calibration", _calibration_section(optimum, layout))
+    body += _section("validation", _validation_section(validation))
+    body += _section("cracks", _crack_section(validation, layout))
+    body += _section("provenance", _provenance_section(dataset, record))
     return ("<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
+            "<meta name='viewport' content='width=device-width, initial-scale=1'>"
             f"<title>bpmpipe campaign {_e(name)}</title><style>{STYLE}</style></head>"
             "<body>\n" + "\n".join(body) + "\n</body></html>\n")
 
@@ -168,6 +289,12 @@ def write_report(layout, seeds, out):
     """Build the report (:func:`build_report`) and write it to ``out`` atomically."""
     write_text_atomic(out, build_report(layout, seeds))
     return out
+
+
+def _section(name, parts):
+    if name not in SECTIONS:
+        raise KeyError(name)
+    return [f"<section id='{name}'>", *parts, "</section>"] if parts else []
 
 
 def _run_table(layout, design, dataset, seeds, optimum):
@@ -179,10 +306,27 @@ def _run_table(layout, design, dataset, seeds, optimum):
     return runs_frame(design, design_outcomes, seeds, pick, validation_outcomes)
 
 
-def _summary(optimum, validation, fit_summary, sensitivity):
-    parts = ["<h2>Summary</h2>"]
-    state = "good" if optimum["reachable"] else "bad"
-    parts.append(f"<p class='{state}'>{_e(optimum['message'])}</p>")
+def _answers(optimum, validation):
+    """The top of the report: the four questions a rock engineer asks, in a few lines."""
+    parts = ["<h2>Answers</h2>"]
+    pick = optimum["pick"]
+    natural = pick.get("natural") or {}
+    if optimum["reachable"]:
+        parts.append("<h3>What micro-parameters do I use?</h3>")
+    else:
+        parts += ["<h3>What micro-parameters do I use?</h3>",
+                  "<p class='bad'>None yet: the targets are not reachable inside the design "
+                  "ranges (see <a href='#calibration'>Calibration</a> for the ranges to "
+                  "widen). The nearest reachable point, not a solution:</p>"]
+    values = "; ".join(f"<b>{_e(name)}</b> = {_e(fmt(name, natural.get(name)))}"
+                       for name in pick["coded"])
+    parts.append(f"<p>{values}.</p>")
+    if optimum["reachable"] and optimum["family"]:
+        parts.append(f"<p class='muted'>One of {len(optimum['family'])} distinct solutions "
+                     f"(rule: {_e(optimum['rule'])}); the others are listed under "
+                     "<a href='#calibration'>Calibration</a>.</p>")
+
+    parts.append("<h3>How well do they reproduce my rock?</h3>")
     if validation.get("validated"):
         rows = []
         for response, entry in validation["responses"].items():
@@ -190,18 +334,58 @@ def _summary(optimum, validation, fit_summary, sensitivity):
                 continue
             ok = entry["within_tolerance"]
             rows.append({
-                "response": response,
-                "target": _fmt_response(response, entry["target"]),
-                "predicted": _fmt_response(response, entry["predicted"]),
-                "observed mean": _fmt_response(response, entry["mean"]),
-                "error of mean to target": _pct(entry["relative_error"]),
-                "tolerance": "-" if entry["tolerance"] is None
-                             else f"±{100 * entry['tolerance']:g}%",
-                "accepted": "yes" if ok else "NO" if ok is not None else "-",
+                "property": response,
+                "target": fmt(response, entry["target"]),
+                f"observed mean ({len(entry['observed'])} fresh seeds)":
+                    fmt(response, entry["mean"]),
+                "error": _pct(entry["relative_error"]),
+                "goal (tolerance)": "-" if entry["tolerance"] is None
+                                    else f"±{100 * entry['tolerance']:g}%",
+                "goal met": "yes" if ok else "NO" if ok is not None else "-",
             })
-        parts += ["<h3>Validation at the pick</h3>", _table(pd.DataFrame(rows))]
+        met = [row["goal met"] for row in rows]
+        state = "good" if met and all(m != "NO" for m in met) else "bad"
+        verdict = ("every goal met" if state == "good" else
+                   f"{met.count('NO')} of {len(met)} goals missed")
+        parts += [f"<p class='{state}'>Validation on fresh packings: {verdict}.</p>",
+                  _table(pd.DataFrame(rows))]
+        others = [r for r, entry in validation["responses"].items() if entry["target"] is None]
+        if others:
+            parts.append("<p class='muted'>Without a target (observed mean): " + _e("; ".join(
+                f"{r} {fmt(r, validation['responses'][r]['mean'])}" for r in others))
+                + ".</p>")
     else:
         parts.append(f"<p class='bad'>Not validated: {_e(validation.get('reason', ''))}</p>")
+
+    parts.append("<h3>How sure are we?</h3>")
+    level = 100 * optimum["level"]
+    rows = []
+    for response, p in optimum["predictions"].items():
+        row = {"property": response, "predicted": fmt(response, p["mean"]),
+               f"{level:g}% interval, one fresh packing":
+                   f"{fmt(response, p['pi_lower'])} .. {fmt(response, p['pi_upper'])}"}
+        entry = validation.get("responses", {}).get(response) if validation.get("validated") \
+            else None
+        if entry is not None:
+            row["validation seeds inside it"] = (
+                f"{sum(map(bool, entry['inside_interval'].values()))} of "
+                f"{len(entry['inside_interval'])}")
+            if entry.get("mean_interval"):
+                row["interval of their mean"] = " .. ".join(
+                    fmt(response, v) for v in entry["mean_interval"])
+            if entry.get("replicates_for_tolerance"):
+                row["seeds the tolerance needs"] = entry["replicates_for_tolerance"]
+        rows.append(row)
+    parts += ["<p>The prediction of the response surfaces at the pick, with the scatter "
+              "of one fresh packing; details under <a href='#validation'>Validation</a>.</p>",
+              _table(pd.DataFrame(rows))]
+
+    parts += ["<h3>What does the model still get wrong?</h3>",
+              f"<p class='muted'>{_e(GAP_PLACEHOLDER)}</p>"]
+    return parts
+
+
+def _fit_quality(fit_summary, sensitivity):
     rows = []
     for response, summary in fit_summary.items():
         stats = summary["statistics"]
@@ -210,7 +394,7 @@ def _summary(optimum, validation, fit_summary, sensitivity):
                      "pred. R²": _num(stats["pred_r_squared"]),
                      "lack-of-fit p": _num(stats["lack_of_fit_p"]),
                      "left out": len(summary["excluded_runs"])})
-    parts += ["<h3>Response surfaces</h3>", _table(pd.DataFrame(rows))]
+    parts = ["<h2>Summary: fit quality</h2>", _table(pd.DataFrame(rows))]
     statements = [entry["seed_paper"]["statement"] for entry in sensitivity.values()
                   if "seed_paper" in entry]
     if statements:
@@ -223,9 +407,11 @@ def _summary(optimum, validation, fit_summary, sensitivity):
 def _design_section(design, dataset):
     factors = factor_names(design)
     levels = json.loads(dataset.attrs["factor_levels_json"])
-    rows = [{"factor": name, "unit": SPECS[name].unit if name in SPECS else "",
-             "coded -1": levels[name][0], "coded +1": levels[name][1],
-             "min run": design[name].min(), "max run": design[name].max()}
+    rows = [{"factor": name, "unit": unit(name) or "-",
+             "coded -1": fmt(name, levels[name][0], False),
+             "coded +1": fmt(name, levels[name][1], False),
+             "min run": fmt(name, design[name].min(), False),
+             "max run": fmt(name, design[name].max(), False)}
             for name in factors]
     counts = design["point_type"].value_counts()
     text = (f"{len(design)} runs: " + ", ".join(f"{counts.get(kind, 0)} {kind}" for kind in
@@ -233,7 +419,8 @@ def _design_section(design, dataset):
             + f"; axial distance alpha = {float(dataset.attrs['alpha']):.4g}; packing seeds "
             + ", ".join(map(str, sorted(set(design['seed'].astype(int))))) + ".")
     return ["<h2>Design</h2>", f"<p>{_e(text)}</p>", _table(pd.DataFrame(rows)),
-            "<details><summary>Design table</summary>", _table(design), "</details>"]
+            f"<details><summary>Design table ({len(design)} runs)</summary>",
+            _table(in_units(design)), "</details>"]
 
 
 def _runs_section(runs):
@@ -247,23 +434,50 @@ def _runs_section(runs):
                   f"{row['seed']}): {_e(row['reason'])}</li>" for _, row in failed.iterrows()]
         parts += ["</ul>"]
     classes = ["failed" if s == "failed" else "" for s in runs["status"]]
-    return parts + [_table(runs.drop(columns=["retry"]), row_classes=classes)]
+    return parts + [f"<details><summary>Run table ({len(runs)} runs)</summary>",
+                    _table(in_units(runs.drop(columns=["retry"])), row_classes=classes),
+                    "</details>"]
 
 
 def _response_section(response, layout, fit_summary, sensitivity):
     parts = [f"<h2>Response: {_e(response)} ({_e(fit_summary['variable'])})</h2>"]
     transform = fit_summary["transform"]
+    natural = transform["name"] == "none"
+    eliminated = fit_summary["eliminated"]
     parts.append(f"<p>Transform: {_e(transform['name'])}"
                  + (f" (lambda {transform['lambda']:.3g})" if transform["lambda"] else "")
-                 + f". Terms kept: {_e(', '.join(fit_summary['terms']))}. Eliminated: "
-                 + _e(", ".join(fit_summary["eliminated"]) or "none") + ".</p>")
+                 + f". Terms kept ({len(fit_summary['terms'])}): "
+                 + _e(", ".join(fit_summary["terms"])) + ".</p>")
+    if eliminated:
+        parts.append(f"<details><summary>Terms eliminated ({len(eliminated)})</summary>"
+                     f"<p>{_e(', '.join(eliminated))}</p></details>")
+    else:
+        parts.append("<p>No term eliminated.</p>")
     if fit_summary["excluded_runs"]:
         parts.append("<p class='bad'>Left out of the fit: " + _e("; ".join(
             f"{e['run']} ({e['reason']})" for e in fit_summary["excluded_runs"])) + "</p>")
-    stats = pd.DataFrame({"statistic": list(fit_summary["statistics"]),
-                          "value": [_num(v) for v in fit_summary["statistics"].values()]})
+    statistics = fit_summary["statistics"]
+    shown, scale = DISPLAY_UNITS.get(quantity(response), ("", 1.0))
+    scaled = natural and bool(shown)  # a transformed response has no unit
+    in_units_of = {"residual_sd": (f" [{shown}]", scale), "pure_error_sd": (f" [{shown}]", scale),
+                   "press": (f" [{shown}²]", scale ** 2)} if scaled else {}
+    stats = pd.DataFrame({
+        "statistic": [name + in_units_of[name][0] if name in in_units_of else name
+                      for name in statistics],
+        "value": [_num(v * in_units_of[name][1]) if name in in_units_of and v is not None
+                  else _num(v) for name, v in statistics.items()]})
     anova = pd.read_csv(layout.fit_table(response, "anova"))
     coefficients = pd.read_csv(layout.fit_table(response, "coefficients"))
+    if scaled:
+        for column in ("sum_sq", "mean_sq"):
+            if column in anova:
+                anova[column] = anova[column] * scale ** 2
+                anova = anova.rename(columns={column: f"{column} [{shown}²]"})
+        for column in ("estimate", "std_error"):
+            coefficients[column] = [fmt(response, v, False) for v in coefficients[column]]
+        coefficients = coefficients.rename(columns={
+            "estimate": f"estimate [{unit(response)}]",
+            "std_error": f"std_error [{unit(response)}]"})
     parts += ["<h3>Fit statistics</h3>", _table(stats), "<h3>ANOVA (partial sums of squares)</h3>",
               _table(anova), "<h3>Coefficients (coded factors)</h3>", _table(coefficients)]
     ranked = pd.DataFrame(sensitivity["ranked_factors"])
@@ -291,15 +505,15 @@ def _calibration_section(optimum, layout):
              f"+/-{optimum['coded_bound']:g}); tolerance {optimum['tolerance']:g}; prediction "
              f"intervals at {100 * optimum['level']:g}%.</p>"]
     pick = optimum["pick"]
-    rows = [{"factor": name, "unit": SPECS[name].unit if name in SPECS else "",
-             "coded": pick["coded"][name],
-             "natural": (pick["natural"] or {}).get(name, math.nan)} for name in pick["coded"]]
+    rows = [{"factor": name, "meaning": SPECS[name].help if name in SPECS else "",
+             "value": fmt(name, (pick["natural"] or {}).get(name, math.nan)),
+             "coded": f"{pick['coded'][name]:+.3f}"} for name in pick["coded"]]
     title = "Pick" if optimum["reachable"] else "Nearest reachable point (not a solution)"
     parts += [f"<h3>{title}</h3>", _table(pd.DataFrame(rows))]
-    rows = [{"response": response, "target": _fmt_response(response, p["target"]),
-             "predicted": _fmt_response(response, p["mean"]),
-             "interval": f"{_fmt_response(response, p['pi_lower'])} .. "
-                         f"{_fmt_response(response, p['pi_upper'])}",
+    rows = [{"response": response, "target": fmt(response, p["target"]),
+             "predicted": fmt(response, p["mean"]),
+             "interval": f"{fmt(response, p['pi_lower'])} .. "
+                         f"{fmt(response, p['pi_upper'])}",
              "relative error": _pct(p["relative_error"])}
             for response, p in optimum["predictions"].items()]
     parts += ["<h3>Predictions at that point</h3>", _table(pd.DataFrame(rows))]
@@ -310,8 +524,9 @@ def _calibration_section(optimum, layout):
         parts += ["</ul>"]
     if optimum["family"]:
         family = pd.read_csv(layout.family)
-        parts += [f"<h3>Family of solutions ({len(family)} distinct, first {FAMILY_ROWS} by "
-                  "distance from the centre)</h3>", _table(family.head(FAMILY_ROWS))]
+        parts += [f"<details><summary>Family of solutions ({len(family)} distinct, first "
+                  f"{FAMILY_ROWS} by distance from the centre)</summary>",
+                  _table(in_units(family.head(FAMILY_ROWS))), "</details>"]
     return parts
 
 
@@ -322,19 +537,19 @@ def _validation_section(validation):
     parts.append(f"<p>Fresh packing seeds: {', '.join(map(str, validation['seeds']))}.</p>")
     rows = []
     for response, entry in validation["responses"].items():
-        row = {"response": response, "target": _fmt_response(response, entry["target"]),
-               "predicted": _fmt_response(response, entry["predicted"]),
-               "interval": " .. ".join(_fmt_response(response, v) for v in entry["interval"])}
+        row = {"response": response, "target": fmt(response, entry["target"]),
+               "predicted": fmt(response, entry["predicted"]),
+               "interval": " .. ".join(fmt(response, v) for v in entry["interval"])}
         for seed, value in entry["observed"].items():
             inside = "" if entry["inside_interval"][seed] else " (outside)"
-            row[f"seed {seed}"] = _fmt_response(response, value) + inside
-        row |= {"mean": _fmt_response(response, entry["mean"]),
+            row[f"seed {seed}"] = fmt(response, value) + inside
+        row |= {"mean": fmt(response, entry["mean"]),
                 "error to target": _pct(entry["relative_error"]),
                 "error to prediction": _pct(entry["relative_error_to_predicted"]),
                 "within tolerance": _yes_no(entry["within_tolerance"])}
         if entry.get("mean_interval"):
             row["interval of a mean of fresh seeds"] = " .. ".join(
-                _fmt_response(response, v) for v in entry["mean_interval"])
+                fmt(response, v) for v in entry["mean_interval"])
             row["mean in it"] = _yes_no(entry["mean_inside_mean_interval"])
         if entry.get("target_inside_observed_ci") is not None:
             row["target in the seeds' CI"] = _yes_no(entry["target_inside_observed_ci"])
@@ -358,6 +573,11 @@ def _validation_section(validation):
     return parts
 
 
+#: resolution of the crack-pattern figures (7 x 6 inches: 490 x 420 px, the width of a
+#: figure of the grid)
+CRACK_DPI = 70
+
+
 def _crack_section(validation, layout):
     """Crack patterns of the validation runs: the failure the calibrated model gives."""
     parts = []
@@ -376,9 +596,8 @@ def _crack_section(validation, layout):
         figure = crack_figure(breaks, specimen.position, specimen.radius,
                               specimen.attrs["shape"],
                               f"seed {seed}: {len(breaks['mode'])} broken bonds")
-        buffer = io.BytesIO()
-        figure.savefig(buffer, format="png", dpi=80)
-        parts.append(f"<figure>{_image(buffer.getvalue(), f'crack pattern, seed {seed}')}"
+        image = _image(figure_png(figure, CRACK_DPI), f"crack pattern, seed {seed}")
+        parts.append(f"<figure>{image}"
                      f"<figcaption>Validation run on seed {seed}</figcaption></figure>")
     if not parts:
         return []
@@ -404,6 +623,10 @@ def _provenance_section(dataset, record):
         parts += ["<details><summary>Configuration of the campaign</summary>",
                   f"<pre>{_e(record)}</pre></details>"]
     return parts
+
+
+#: resolution of the stress-strain figure (8 x 5 inches: 720 x 450 px)
+CURVE_DPI = 90
 
 
 def _curve_png(dataset, layout, validation):
@@ -434,38 +657,51 @@ def _curve_png(dataset, layout, validation):
     axes.set_title("Virtual UCS tests")
     if labelled:
         axes.legend()
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=110)
-    return buffer.getvalue()
+    return figure_png(figure, CURVE_DPI)
+
+
+#: widest image embedded [px]: wider figures are scaled down to it
+MAX_IMAGE_WIDTH = 800
 
 
 def _image(png, alt):
+    """An ``<img>`` of ``png`` embedded as palette PNG (:func:`compact_png`), with its size."""
+    png = compact_png(png, MAX_IMAGE_WIDTH)
+    width, height = _png_size(png)
     encoded = base64.b64encode(png).decode("ascii")
-    return f"<img alt='{_e(alt)}' src='data:image/png;base64,{encoded}'>"
+    return (f"<img alt='{_e(alt)}' width='{width}' height='{height}' "
+            f"src='data:image/png;base64,{encoded}'>")
+
+
+def _png_size(png):
+    """Width and height of a PNG from its IHDR chunk."""
+    return int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")
 
 
 def _table(frame, row_classes=None):
-    """An HTML table of a data frame, numbers with 4 significant digits, text escaped."""
+    """An HTML table of a data frame in its own scroll box, numbers with 4 significant
+    digits, text escaped."""
     head = "".join(f"<th>{_e(c)}</th>" for c in frame.columns)
     rows = []
     for i, (_, row) in enumerate(frame.iterrows()):
         css = f" class='{row_classes[i]}'" if row_classes and row_classes[i] else ""
         cells = "".join(f"<td>{_e(_cell(v))}</td>" for v in row)
         rows.append(f"<tr{css}>{cells}</tr>")
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
+    return (f"<div class='scroll'><table><thead><tr>{head}</tr></thead>"
+            f"<tbody>{''.join(rows)}</tbody></table></div>")
 
 
 def _cell(value):
     if isinstance(value, bool | np.bool_):
         return "yes" if value else "no"
     if isinstance(value, float | np.floating):
-        return "-" if not math.isfinite(value) else f"{value:.4g}"
+        return "-" if not math.isfinite(value) else f"{value:.{DIGITS}g}"
     return "" if value is None else str(value)
 
 
 def _num(value):
     return "-" if value is None or (isinstance(value, float) and not math.isfinite(value)) \
-        else f"{value:.4g}" if isinstance(value, float) else str(value)
+        else f"{value:.{DIGITS}g}" if isinstance(value, float) else str(value)
 
 
 def _pct(value):
@@ -474,13 +710,6 @@ def _pct(value):
 
 def _yes_no(value):
     return "-" if value is None else "yes" if value else "no"
-
-
-def _fmt_response(response, value):
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "-"
-    unit, scale = RESPONSE_UNITS.get(response, ("", 1.0))
-    return f"{value * scale:.4g}" + (f" {unit}" if unit else "")
 
 
 def _e(text):
