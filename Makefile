@@ -8,9 +8,19 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 # one BLAS thread per process: runs and ranks are the parallelism (threads only contend)
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: setup run run-ci run-ucs figures test test-slow test-slurm lint bench clean
+.PHONY: setup browser run run-ci run-ucs figures test test-slow test-slurm lint bench clean
 
-setup: $(STAMP)
+setup: $(STAMP) browser
+
+# Chromium for the browser test of the report (tests/campaign/test_report_browser.py):
+# installed with apt when missing and root; otherwise a note, and that test fails saying so
+browser:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 \
+	  || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1 \
+	       && apt-get update && apt-get install -y chromium; } \
+	  || echo "NOTE: no Chromium and no root to install it: the browser test of the report" \
+	          "will fail; install Debian's chromium (apt-get install chromium) or set" \
+	          "BPMPIPE_CHROMIUM to a Chromium binary"
 
 $(STAMP): pyproject.toml
 	test -d $(VENV) || $(PYTHON) -m venv $(VENV)
