@@ -89,6 +89,7 @@ pre { background: #f6f6f6; padding: 0.5em; overflow-x: auto; font-size: 0.8em; }
            gap: 1em; }
 figure { margin: 0; } figcaption { font-size: 0.85em; color: #555; }
 figure.wide img { max-width: 800px; width: 100%; }
+.figures figure.row { grid-column: 1 / -1; }
 #answers { background: #f4f7fb; border: 1px solid #cdd; padding: 0.2em 1em 0.5em; }
 #answers h2 { border: none; } #answers h3 { margin: 0.8em 0 0.2em; }
 #answers p { margin: 0.2em 0; }
@@ -492,7 +493,10 @@ def _response_section(response, layout, fit_summary, sensitivity):
     figures += [(layout.sensitivity_figure(response, f), f) for f in SENSITIVITY_FIGURES]
     parts.append("<div class='figures'>")
     for path, figure in figures:
-        parts.append(f"<figure>{_image(Path(path).read_bytes(), figure)}"
+        png = Path(path).read_bytes()
+        # a figure of several panels side by side takes the whole row
+        row = " class='row'" if _png_size(png)[0] > ROW_FIGURE_WIDTH else ""
+        parts.append(f"<figure{row}>{_image(png, figure)}"
                      f"<figcaption>{_e(FIGURE_TITLES[figure])}: {_e(response)}</figcaption>"
                      "</figure>")
     parts.append("</div>")
@@ -660,8 +664,11 @@ def _curve_png(dataset, layout, validation):
     return figure_png(figure, CURVE_DPI)
 
 
-#: widest image embedded [px]: wider figures are scaled down to it
-MAX_IMAGE_WIDTH = 800
+#: widest image embedded [px] (the page's width): wider figures are scaled down to it
+MAX_IMAGE_WIDTH = 1200
+
+#: a figure wider than this [px] takes a whole row of the figure grid, not half of it
+ROW_FIGURE_WIDTH = 700
 
 
 def _image(png, alt):

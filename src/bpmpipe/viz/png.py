@@ -19,7 +19,8 @@ PALETTE_COLOURS = 256
 def compact_png(png, max_width=None):
     """``png`` (bytes) as a palette PNG, at most ``max_width`` pixels wide.
 
-    Returns the smaller of the original and the compacted bytes.
+    Returns the compacted bytes, or the original when it is smaller and needs no
+    scaling down.
     """
     try:
         from PIL import Image
@@ -27,7 +28,8 @@ def compact_png(png, max_width=None):
         return png
     with Image.open(io.BytesIO(png)) as image:
         image = image.convert("RGB")
-        if max_width and image.width > max_width:
+        scaled = bool(max_width and image.width > max_width)
+        if scaled:
             height = round(image.height * max_width / image.width)
             image = image.resize((max_width, height), Image.Resampling.LANCZOS)
         palette = image.quantize(colors=PALETTE_COLOURS, method=Image.Quantize.MEDIANCUT,
@@ -35,7 +37,7 @@ def compact_png(png, max_width=None):
         buffer = io.BytesIO()
         palette.save(buffer, format="PNG", optimize=True)
     compacted = buffer.getvalue()
-    return compacted if len(compacted) < len(png) else png
+    return compacted if scaled or len(compacted) < len(png) else png
 
 
 def figure_png(figure, dpi=REPORT_DPI):
