@@ -264,6 +264,9 @@ def test_unreachable_targets_say_which_range_to_widen(unreachable):
     assert validation["validated"] is False
     page = Path(layout.report).read_text()
     assert "Not validated" in page and "Factor ranges to widen" in page
+    answers = page[page.index("<section id='answers'>"):page.index("</section>")]
+    assert "None yet: the targets are not reachable" in answers
+    assert "The nearest reachable point, not a solution" in answers
 
 
 def test_bad_stage_input_is_exit_code_2(tmp_path, capsys):
