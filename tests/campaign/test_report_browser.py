@@ -4,7 +4,8 @@ The report is built from a synthetic campaign (the stages after simulate on run 
 from a known truth, as in test_stages.py: no simulation), opened from its file, and the
 test fails on a console error or uncaught exception, a broken image, a link to nowhere,
 a table wider than the page without its own scroll box, content running off the right
-edge, or a missing section.  A screenshot of the top of the page is saved in the test's
+edge, or a missing section; and, printed on an A4 page (print media), on content
+running off the paper.  A screenshot of the top of the page is saved in the test's
 tmp folder and, when the environment variable BPMPIPE_ARTEFACTS names a folder, copied
 there.
 
@@ -34,6 +35,9 @@ from conftest import DEFAULT_CONFIG
 
 #: the window of the check (a laptop screen)
 VIEWPORT = (1400, 900)
+
+#: the page of the print check: A4 at 96 px per inch
+PRINT_PAGE = (794, 1123)
 
 #: longest wait for Chromium to start and for the page to load [s]
 BROWSER_TIMEOUT = 60
@@ -216,14 +220,23 @@ class Page:
         shutil.rmtree(self.profile, ignore_errors=True)
 
 
-def check_in_browser(report, screenshot):
+def check_in_browser(report, screenshot, printed=False):
     """Open ``report`` in headless Chromium; its measurements (:data:`CHECKS_JS`), the
-    console errors, and a screenshot of the top of the page written to ``screenshot``."""
+    console errors, and a screenshot of the top of the page written to ``screenshot``.
+
+    With ``printed``, also the measurements of the page as printed (print media on an
+    A4 page, :data:`PRINT_PAGE`), under the key "print".
+    """
     page = Page(chromium_binary())
     try:
         page.open(report)
         page.screenshot(screenshot)
         checks = json.loads(page.evaluate(CHECKS_JS))
+        if printed:
+            page.call("Emulation.setEmulatedMedia", media="print")
+            page.call("Emulation.setDeviceMetricsOverride", width=PRINT_PAGE[0],
+                      height=PRINT_PAGE[1], deviceScaleFactor=1, mobile=False)
+            checks["print"] = json.loads(page.evaluate(CHECKS_JS)) | {"console": []}
         page.settle()
         checks["console"] = page.console
     finally:
@@ -260,7 +273,7 @@ def synthetic_report(tmp_path_factory):
 def test_report_renders_in_a_real_browser(synthetic_report, tmp_path):
     started = time.monotonic()
     screenshot = tmp_path / "report_top.png"
-    checks = check_in_browser(synthetic_report.report, screenshot)
+    checks = check_in_browser(synthetic_report.report, screenshot, printed=True)
     artefacts = os.environ.get("BPMPIPE_ARTEFACTS")
     if artefacts:
         Path(artefacts).mkdir(parents=True, exist_ok=True)
@@ -268,6 +281,8 @@ def test_report_renders_in_a_real_browser(synthetic_report, tmp_path):
     print(f"\nbrowser check: {time.monotonic() - started:.1f} s; screenshot {screenshot}")
     assert not problems(checks, EXPECTED_SECTIONS), "\n".join(problems(checks,
                                                                        EXPECTED_SECTIONS))
+    printed = problems(checks["print"], EXPECTED_SECTIONS)
+    assert not printed, "printed on A4:\n" + "\n".join(printed)
     assert checks["images"] == 1 + 6 * len(RESPONSES)
     assert checks["sections"][0] == "answers"
     assert screenshot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

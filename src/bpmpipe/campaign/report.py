@@ -100,6 +100,8 @@ details { margin: 0.5em 0; } summary { cursor: pointer; color: #234; }
   .figures { grid-template-columns: 1fr 1fr; }
   figure, table, #answers { break-inside: avoid; }
   .scroll { overflow: visible; }
+  table { font-size: 7pt; max-width: 100%; }
+  th, td { padding: 1px 3px; } th { overflow-wrap: anywhere; }
   figure.wide img { max-width: 100%; }
 }
 """
