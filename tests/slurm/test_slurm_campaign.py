@@ -27,7 +27,8 @@ run, and the dataset, optimum and validation, equal bit for bit those of the loc
 campaign (`make run-ci`: 1 rank per run; an MPI run equals a serial run by design).  The
 local campaign runs in a second copy at the same time, at nice 19, so that it uses the
 CPU time the SLURM jobs leave (Snakemake's start-up in every job) without slowing their
-MPI ranks.
+MPI ranks (its session's autogroup is niced too: with autogroup scheduling, nice alone
+acts only within a session).
 """
 
 import contextlib
@@ -182,6 +183,10 @@ def campaign(tmp_path_factory):
                                        cwd=state.reference, stdout=log,
                                        stderr=subprocess.STDOUT, start_new_session=True)
     state.processes.append(state.local)
+    # nice applies within a session's autogroup only (Linux with autogroup scheduling):
+    # lower the priority of the local campaign's session as a whole
+    with contextlib.suppress(OSError):
+        Path(f"/proc/{state.local.pid}/autogroup").write_text("19")
     state.started = time.monotonic()
     yield state
     for process in state.processes:
