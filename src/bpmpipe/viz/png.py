@@ -2,7 +2,8 @@
 
 A matplotlib figure holds few colours (lines, markers, a colour map of a few levels);
 stored as 8-bit palette PNG (at most 256 colours, no dithering) it takes about a third of
-the bytes of the full-colour file, with no visible change.  Pillow (a dependency of
+the bytes of the full-colour file, with no visible change (fast octree quantisation:
+smaller and twice as fast as median cut on these figures).  Pillow (a dependency of
 matplotlib) does the quantisation; without it the PNG is kept as matplotlib wrote it.
 """
 
@@ -27,12 +28,14 @@ def compact_png(png, max_width=None):
     except ImportError:  # pragma: no cover - Pillow comes with matplotlib
         return png
     with Image.open(io.BytesIO(png)) as image:
-        image = image.convert("RGB")
         scaled = bool(max_width and image.width > max_width)
+        if image.mode == "P" and not scaled:  # compact already (a stage's figure)
+            return png
+        image = image.convert("RGB")
         if scaled:
             height = round(image.height * max_width / image.width)
             image = image.resize((max_width, height), Image.Resampling.LANCZOS)
-        palette = image.quantize(colors=PALETTE_COLOURS, method=Image.Quantize.MEDIANCUT,
+        palette = image.quantize(colors=PALETTE_COLOURS, method=Image.Quantize.FASTOCTREE,
                                  dither=Image.Dither.NONE)
         buffer = io.BytesIO()
         palette.save(buffer, format="PNG", optimize=True)
