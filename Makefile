@@ -8,9 +8,19 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 # one BLAS thread per process: runs and ranks are the parallelism (threads only contend)
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: setup run run-ci run-ucs figures test test-slow lint bench bench-lammps clean
+.PHONY: setup browser run run-ci run-ucs figures test test-slow test-slurm lint bench bench-lammps clean
 
-setup: $(STAMP)
+setup: $(STAMP) browser
+
+# Chromium for the browser test of the report (tests/campaign/test_report_browser.py):
+# installed with apt when missing and root; otherwise a note, and that test fails saying so
+browser:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 \
+	  || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1 \
+	       && apt-get update && apt-get install -y chromium; } \
+	  || echo "NOTE: no Chromium and no root to install it: the browser test of the report" \
+	          "will fail; install Debian's chromium (apt-get install chromium) or set" \
+	          "BPMPIPE_CHROMIUM to a Chromium binary"
 
 $(STAMP): pyproject.toml
 	test -d $(VENV) || $(PYTHON) -m venv $(VENV)
@@ -40,10 +50,18 @@ figures: setup
 	$(BIN)/python -m bpmpipe.figures
 
 test: setup
-	$(BIN)/python -m pytest -m "not slow"
+	$(BIN)/python -m pytest -m "not slow and not slurm"
 
 test-slow: setup
 	$(BIN)/python -m pytest -m slow
+
+# the ci campaign through profiles/slurm (2-rank MPI jobs) against a running SLURM, vs the
+# local ci campaign (docs/slurm.md); fails if no SLURM is up.  On one machine, as root:
+#   bash ci/slurm-up.sh && make test-slurm; bash ci/slurm-down.sh
+test-slurm: setup
+	$(BIN)/python -c 'import snakemake_executor_plugin_slurm' 2>/dev/null \
+	  || $(BIN)/python -m pip install --quiet -e '.[test,mpi,slurm]'
+	BPMPIPE_REQUIRE_SLURM=1 $(BIN)/python -m pytest -m slurm -s tests/slurm
 
 lint: setup
 	$(BIN)/ruff check src tests
