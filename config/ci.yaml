@@ -8,7 +8,7 @@ campaign: ci
 specimen:
   resolution: 7.0
 test:
-  strain_per_step: 2.0e-7
+  strain_per_transit: 1.32e-4
   relax_steps: 1000
 
 # 16 factorial + 10 axial + 3 centre = 29 runs (2 degrees of freedom of pure error)

@@ -180,8 +180,10 @@ specimen:                      # genesis: one packing per seed, shared by all de
   install_gap_ratio: 0.05
 
 test:                          # the virtual UCS test
-  strain_per_step: 1.0e-7      # axial strain per time step: quasi-static loading rate
-  timestep_safety: 0.8         # time step = safety * critical estimate
+  strain_per_transit: 6.6e-5   # loading rate: strain while a P-wave crosses the specimen
+                               # (quasi-static: halving it moves UCS 0.3 %, E 0.03 %)
+  strain_per_step: null        # expert override: strain per time step
+  timestep_safety: 0.8         # time step = safety * the packing's stability limit
   stop_fraction: 0.7           # stop when post-peak stress < fraction * peak
   max_strain: 0.05             # stop at this axial strain whatever happens
   platen_friction: 0.0

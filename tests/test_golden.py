@@ -1,5 +1,7 @@
 """Golden regression: small UCS, Brazilian and triaxial tests pinned to the values the code
-gave when this file was written (2026-12-15, commit 9762d71).
+gives (first pinned at 9762d71; re-pinned on 2026-12-15 for the new engine: objective
+bonds, the time step from the packing's stability limit and the loading rate as a strain
+per P-wave transit, which change every figure by design).
 
 The DEM is deterministic (bit-identical from run to run), so a refactor that changes no
 physics reproduces every integer exactly and every stress and modulus to rounding.  A
@@ -28,46 +30,46 @@ DISC = [("specimen.shape", "disc"), ("specimen.resolution", 8), ("specimen.seed"
         ("test.progress_every", 0)]
 
 UCS = {
-    "ucs_pa": 68559311.04969303,
-    "young_pa": 29030737832.97383,
-    "young_secant_pa": 28575741469.60141,
-    "poisson": 0.21134316291705402,
-    "strain_at_peak": 0.0026720000009510816,
-    "breaks_tension": 52,
-    "breaks_shear": 4,
+    "ucs_pa": 69343751.51320292,
+    "young_pa": 29009264688.13838,
+    "young_secant_pa": 28581002273.663918,
+    "poisson": 0.210278009159461,
+    "strain_at_peak": 0.0027004804615179054,
+    "breaks_tension": 64,
+    "breaks_shear": 8,
     "particles": 348,
     "bonds": 749,
-    "steps": 35680,
-    "timestep_s": 1.351085545731883e-07,
+    "steps": 5240,
+    "timestep_s": 3.466901606354764e-07,
 }
 
 BTS = {
-    "bts_pa": 30852797.510623187,
-    "peak_load_n": 60579.32625129204,
-    "diametral_strain_at_peak": 0.0029800000000009077,
+    "bts_pa": 30888554.854449663,
+    "peak_load_n": 60649.535631715255,
+    "diametral_strain_at_peak": 0.0030474491122262073,
     "jaw_balls": 17,
-    "breaks_tension": 23,
-    "breaks_shear": 2,
+    "breaks_tension": 28,
+    "breaks_shear": 3,
     "particles": 201,
     "bonds": 399,
-    "steps": 34440,
-    "timestep_s": 1.1226666636727997e-07,
+    "steps": 4120,
+    "timestep_s": 2.651655608919627e-07,
 }
 
 TRIAXIAL_10MPA = {
-    "sigma1_peak_pa": 147847948.49657968,
-    "deviator_peak_pa": 137847948.49657968,
-    "young_pa": 31013410363.614613,
-    "poisson": 0.24167249927991458,
-    "strain_at_peak": 0.004720000002634355,
-    "confining_max_error": 0.004421557850570634,
-    "breaks_tension": 101,
-    "breaks_shear": 12,
-    "consolidation_steps": 1200,
+    "sigma1_peak_pa": 149075982.50455138,
+    "deviator_peak_pa": 139075982.50455138,
+    "young_pa": 30941290092.57485,
+    "poisson": 0.243325467449915,
+    "strain_at_peak": 0.004744967920236822,
+    "confining_max_error": 0.020230268171969046,
+    "breaks_tension": 121,
+    "breaks_shear": 15,
+    "consolidation_steps": 880,
     "particles": 348,
     "bonds": 749,
-    "steps": 52240,
-    "timestep_s": 1.2699000303503247e-07,
+    "steps": 8400,
+    "timestep_s": 2.9960200559056686e-07,
 }
 
 

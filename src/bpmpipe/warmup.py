@@ -15,6 +15,7 @@ import numpy as np
 from bpmpipe.dem.bonds import BondedPairs
 from bpmpipe.dem.model import Laws, Model
 from bpmpipe.dem.neighbour import pairs_within_gap
+from bpmpipe.dem.servo_wall import PlatenServo, ServoCylinder
 from bpmpipe.dem.state import Particles
 from bpmpipe.dem.walls import PlanarWalls, cylinder_wall_contacts
 
@@ -37,6 +38,13 @@ def warm_kernels():
     model = Model(p, bonds, laws, walls=walls)
     model.step(3)
     model.rebuild()  # carries contact history from the previous list
+    # the triaxial test's servo walls, with their exact sums
+    cylinder = ServoCylinder(centre=np.array([r, r]), radius=4 * r, target=1e5, gain=0.5,
+                             max_speed=1e-3)
+    model.add_boundary(cylinder)
+    model.add_boundary(PlatenServo(cylinder, 1e5, 0.5, 1e-3))
+    model.step(2)
+    model.stability_limit()
     cylinder_wall_contacts(0.0, 0.0, 3 * r, p.pos, p.radius, p.force, 1e9)
     _cloud(np.random.default_rng(0), np.full(4, r), 5 * r, 5 * r)
     return time.perf_counter() - start

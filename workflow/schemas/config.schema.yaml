@@ -160,9 +160,10 @@ properties:
     additionalProperties: false
     default: {}
     properties:
-      strain_per_step: {type: number, description: "axial strain imposed per time step (both platens)"}
-      timestep_safety: {type: number, description: "time step = safety * critical estimate"}
-      timestep: {type: [number, "null"], description: "fixed time step; null = safety * critical [s]"}
+      strain_per_transit: {type: number, description: "loading rate: strain while a P-wave crosses the specimen once"}
+      strain_per_step: {type: [number, "null"], description: "expert override of the loading rate: strain per time step; null = from strain_per_transit"}
+      timestep_safety: {type: number, description: "time step = safety * the packing's stability limit"}
+      timestep: {type: [number, "null"], description: "fixed time step; null = safety * stability limit [s]"}
       stop_fraction: {type: number, description: "stop when post-peak stress < fraction * peak"}
       max_strain: {type: number, description: "stop at this axial strain whatever happens"}
       platen_friction: {type: number, description: "platen-ball friction coefficient"}
