@@ -43,7 +43,8 @@ documentation of the commands it uses):
   the smoothing factor 1 - B^4 unless ``smooth no``; this script sets ``smooth no``.
   No bond breaks in either code in 2000 steps, so neither difference changes the work.
   LAMMPS measures the shear and the rotations from the bond's reference state (total
-  formulation, Wang 2009); bpmpipe increments them (PFC's incremental formulation).
+  formulation, Wang 2009); bpmpipe takes the normal force from the rest gap too, and
+  increments the shear force and the moments (PFC's incremental formulation).
 * ``pair_style granular``, ``hooke k_n 0`` with ``tangential linear_history k_t 0 mu``,
   ``damping velocity`` (so zero normal damping): bpmpipe's linear contact, with one
   k_n for every pair (the granular pair's coefficients are per atom-type pair): the
@@ -64,11 +65,11 @@ Also timed: ``lammps_bonds_only``, the same case with ``overlay/pair no`` (and
 it does less work than bpmpipe's bonded pair (bond plus contact).  Its speed is close
 to the 1.79-1.81 M particle-steps/s of ../shared/bench/README.md.
 
-The same physics: on the seeded packing after 10 + 2000 steps (2026-12-15) the axial
-force on the bottom and top platen layers was -9,692 / +9,686 N in bpmpipe and
--9,652 / +9,648 N in LAMMPS (``in.bench``), the kinetic energy of the free balls
-3.667e-4 and 3.645e-4 J; without the contact on bonded pairs (``in.bench_bonds_only``)
--3,104 / +3,112 N and 2.556e-4 J.
+The same physics: on the seeded packing after 10 + 2000 steps (2026-12-15, bpmpipe at
+3c0c525) the axial force on the bottom and top platen layers was -9,688 / +9,689 N in
+bpmpipe and -9,652 / +9,648 N in LAMMPS (``in.bench``), the kinetic energy of the free
+balls 3.672e-4 and 3.645e-4 J; without the contact on bonded pairs
+(``in.bench_bonds_only``) -3,104 / +3,112 N and 2.556e-4 J.
 
 What else differs: LAMMPS integrates with velocity Verlet, bpmpipe with leapfrog
 (central differences), one force evaluation per step in both; with ``newton_bond off``
