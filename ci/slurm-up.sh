@@ -51,6 +51,8 @@ if ((${#need[@]})); then
     apt-get install -y -qq --no-install-recommends slurmctld slurmd slurm-client munge >/dev/null
 fi
 
+# a fresh cluster every time: no job or node state of an earlier one comes back
+rm -rf "$STATE"/spool
 mkdir -p "$STATE"/spool/ctld "$STATE"/spool/d "$STATE"/log
 rm -f "$STATE"/*.pid
 
