@@ -17,8 +17,9 @@ stiffness of every listed pair, open or not, against one particle, this counts o
 acts and couples the particles as they really are; on bonded packings it is about three
 times larger.
 
-The matrix is assembled from arrays gathered by global id, so every rank of an MPI run
-computes the same limit, bit for bit, as a serial run.
+The matrix is assembled from arrays gathered by global id and the eigenvalue computed on
+one BLAS thread, so every rank of an MPI run computes the same limit, bit for bit, as a
+serial run, whatever the environment's thread settings.
 
 References
 ----------
@@ -32,6 +33,7 @@ import math
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.linalg import eigsh
+from threadpoolctl import threadpool_limits
 
 from bpmpipe.dem.constants import BOND_INTACT
 
@@ -117,8 +119,11 @@ def largest_frequency(pos, radius, mass, inertia, pairs, walls):
     start = np.ones(n_dof)
     if n_dof <= 12:
         return math.sqrt(max(float(np.linalg.eigvalsh(matrix.toarray()).max()), 0.0))
-    value = eigsh(matrix, k=1, which="LA", v0=start, tol=EIGEN_TOLERANCE,
-                  return_eigenvectors=False)
+    # one BLAS thread: a threaded BLAS changes the last bits of the eigenvalue, hence of
+    # the time step, and with it every later bit of a run (and ranks could disagree)
+    with threadpool_limits(limits=1):
+        value = eigsh(matrix, k=1, which="LA", v0=start, tol=EIGEN_TOLERANCE,
+                      return_eigenvectors=False)
     return math.sqrt(max(float(value[0]), 0.0))
 
 
