@@ -36,7 +36,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from numba import njit
 
 from bpmpipe.data.atomic import atomic_path
 from bpmpipe.dem.bonds import BondedPairs
@@ -46,6 +45,7 @@ from bpmpipe.dem.neighbour import pairs_within_gap, spatial_order
 from bpmpipe.dem.state import Particles
 from bpmpipe.dem.walls import PlanarWalls
 from bpmpipe.errors import SimulationError
+from bpmpipe.specimen.genesis import first_free_centres
 
 #: the shared benchmark's geometry (../shared/bench/README.md)
 BOX = (0.022, 0.022, 0.044)
@@ -89,40 +89,6 @@ FINAL_STEPS = 2000
 SAFETY = 0.8
 
 
-@njit(cache=True)
-def _first_free(candidates, radius, cell, dims, head, link, pos):
-    """Random sequential addition: for each sphere, the first candidate centre that
-    overlaps no sphere placed before it (a grid of cells ``cell`` wide).  Returns how
-    many spheres were placed."""
-    n, tries = candidates.shape[0], candidates.shape[1]
-    for p in range(n):
-        placed = False
-        for t in range(tries):
-            x, y, z = candidates[p, t, 0], candidates[p, t, 1], candidates[p, t, 2]
-            ix, iy, iz = int(x / cell), int(y / cell), int(z / cell)
-            free = True
-            for jx in range(max(ix - 1, 0), min(ix + 2, dims[0])):
-                for jy in range(max(iy - 1, 0), min(iy + 2, dims[1])):
-                    for jz in range(max(iz - 1, 0), min(iz + 2, dims[2])):
-                        q = head[(jz * dims[1] + jy) * dims[0] + jx]
-                        while q >= 0 and free:
-                            d2 = ((pos[q, 0] - x) ** 2 + (pos[q, 1] - y) ** 2
-                                  + (pos[q, 2] - z) ** 2)
-                            if d2 < (radius[p] + radius[q]) ** 2:
-                                free = False
-                            q = link[q]
-            if free:
-                pos[p, 0], pos[p, 1], pos[p, 2] = x, y, z
-                c = (iz * dims[1] + iy) * dims[0] + ix
-                link[p] = head[c]
-                head[c] = p
-                placed = True
-                break
-        if not placed:
-            return p
-    return n
-
-
 def _cloud(rng, radius, box, tries=64):
     """Non-overlapping random centres inside the box (random sequential addition)."""
     n = len(radius)
@@ -135,7 +101,8 @@ def _cloud(rng, radius, box, tries=64):
     head = np.full(int(dims.prod()), -1, dtype=np.int64)
     link = np.full(n, -1, dtype=np.int64)
     pos = np.zeros((n, 3))
-    placed = _first_free(np.ascontiguousarray(candidates), radius, cell, dims, head, link, pos)
+    placed = first_free_centres(np.ascontiguousarray(candidates), radius, cell, dims, head,
+                                link, pos)
     if placed < n:
         raise SimulationError(f"packing: could not place sphere {placed} of {n} without "
                               "overlap")

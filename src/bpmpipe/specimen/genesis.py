@@ -136,9 +136,10 @@ def _set_contact_modulus(model, modulus):
 
 
 @njit(cache=True)
-def _first_free(candidates, radius, cell, dims, head, link, pos):
+def first_free_centres(candidates, radius, cell, dims, head, link, pos):
     """Random sequential addition: for each sphere, the first candidate centre that
-    overlaps no sphere placed before it (grid of cells ``cell`` wide)."""
+    overlaps no sphere placed before it (a grid of cells ``cell`` wide; also used by the
+    benchmark packing).  Returns how many spheres were placed."""
     n, tries = candidates.shape[0], candidates.shape[1]
     for p in range(n):
         placed = False
@@ -183,7 +184,7 @@ def _cloud(rng, radius, vessel_r, height, tries=64):
     head = np.full(int(dims.prod()), -1, dtype=np.int64)
     link = np.full(n, -1, dtype=np.int64)
     pos = np.zeros((n, 3))
-    placed = _first_free(candidates, radius, cell, dims, head, link, pos)
+    placed = first_free_centres(candidates, radius, cell, dims, head, link, pos)
     if placed < n:
         raise SimulationError(f"genesis could not place sphere {placed} of {n} without overlap")
     pos[:, :2] -= vessel_r
