@@ -8,7 +8,7 @@ import argparse
 import sys
 
 from bpmpipe.cli.lab import cmd_bts, cmd_envelope, cmd_genesis, cmd_triaxial, cmd_ucs
-from bpmpipe.cli.labdata import cmd_lab_import, cmd_lab_show, column_spec
+from bpmpipe.cli.labdata import register as register_lab_data
 from bpmpipe.cli.options import (
     add_common_options,
     add_test_outputs,
@@ -93,42 +93,6 @@ def _add_lab_tests(sub):
     e.set_defaults(func=cmd_envelope)
 
 
-def _add_lab_data(sub):
-    """``lab show`` and ``lab import``."""
-    lab = sub.add_parser("lab", help="laboratory data sets (format bpmpipe-lab/1)")
-    labsub = lab.add_subparsers(dest="lab_command", required=True)
-    show = labsub.add_parser("show", help="print each specimen's results and curve "
-                             "features and the mean ± sd per test type")
-    show.add_argument("data", metavar="DATA", help="lab data set (.yaml)")
-    show.add_argument("--json", action="store_true", help="print one JSON object")
-    show.set_defaults(func=cmd_lab_show)
-
-    imp = labsub.add_parser(
-        "import", help="convert a raw machine record (load, displacement) into a curve "
-        "file of the lab data format; prints the specimen entry to paste into a data set")
-    imp.add_argument("raw", metavar="RAW", help="raw CSV from the testing machine")
-    imp.add_argument("--out", required=True, metavar="FILE", help="curve CSV to write (SI)")
-    imp.add_argument("--id", required=True, help="specimen id")
-    imp.add_argument("--test", required=True, choices=("ucs", "triaxial", "bts"))
-    imp.add_argument("--time", required=True, type=column_spec("time"), metavar="COL:UNIT")
-    imp.add_argument("--load", required=True, type=column_spec("force"), metavar="COL:UNIT")
-    imp.add_argument("--displacement", required=True, type=column_spec("length"),
-                     metavar="COL:UNIT")
-    imp.add_argument("--lateral", type=column_spec("strain"), metavar="[-]COL:UNIT",
-                     help="lateral strain column (a leading '-' flips its sign)")
-    imp.add_argument("--diameter", required=True, type=float, help="in --length-unit")
-    imp.add_argument("--length", required=True, type=float,
-                     help="height (thickness of a disc) in --length-unit")
-    imp.add_argument("--length-unit", default="mm", choices=("m", "cm", "mm", "um", "in"))
-    imp.add_argument("--machine-stiffness", type=float, metavar="K",
-                     help="machine stiffness in kN/mm for the compliance correction "
-                          "(default: none)")
-    imp.add_argument("--confining", type=float, metavar="MPA",
-                     help="confining stress of a triaxial test, MPa")
-    imp.add_argument("--delimiter", default=",", choices=(",", ";", "\t"))
-    imp.set_defaults(func=cmd_lab_import)
-
-
 def build_parser():
     """The ``bpmpipe`` parser; each subcommand sets ``func(args)`` returning the exit code."""
     from bpmpipe.cli.campaign import register as register_campaign
@@ -143,7 +107,7 @@ def build_parser():
     _add_virtual_tests(sub)
     _add_performance(sub)
     _add_lab_tests(sub)
-    _add_lab_data(sub)
+    register_lab_data(sub)
     return parser
 
 
