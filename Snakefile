@@ -85,16 +85,13 @@ VALIDATION_SEEDS = CAMPAIGN.validation_seeds()
 RANKS = CAMPAIGN.run["ranks"]
 MPI_LAUNCHER = CAMPAIGN.run["mpi_launcher"]
 
-# A simulation job takes `threads: RANKS` (one core per MPI rank), so locally Snakemake
-# runs at most cores // RANKS simulations at once: jobs x ranks <= cores.  Snakemake
-# would cut a job's threads down to --cores, but the run would still start RANKS ranks:
-# refuse that instead of oversubscribing.  (Under SLURM each run is its own allocation.)
-LOCAL_CORES = workflow.resource_settings.cores
-if (workflow.local_exec and not workflow.remote_exec and isinstance(LOCAL_CORES, int)
-        and RANKS > LOCAL_CORES):
-    raise WorkflowError(
-        f"run.ranks = {RANKS} MPI ranks per test is more than the {LOCAL_CORES} cores "
-        "Snakemake may use (--cores): lower run.ranks or give more cores")
+# A simulation job holds `threads: RANKS` (one core per MPI rank), so locally Snakemake
+# runs at most cores // RANKS simulations at once: jobs x ranks <= cores.  Its resources:
+# the slurm executor submits a job with an `mpi` resource as `sbatch --ntasks={tasks}`
+# and runs its command as is (`bpmpipe simulate` starts `{mpi} -n {tasks} bpmpipe ucs`),
+# and it refuses an `mpi` job of one task, so a one-rank test is a plain process with
+# `tasks` (which the local profile's global `tasks` limit counts) but no `mpi`.
+MPI_JOB = {"mpi": MPI_LAUNCHER, "tasks": RANKS} if RANKS > 1 else {"tasks": 1}
 
 
 wildcard_constraints:
@@ -123,6 +120,12 @@ rule all:
 
 
 include: "workflow/rules/common.smk"
+
+
+onstart:
+    refuse_oversubscription()
+
+
 include: "workflow/rules/design.smk"
 include: "workflow/rules/specimens.smk"
 include: "workflow/rules/simulate.smk"

@@ -20,7 +20,8 @@
 # - rules with an `mpi` resource (simulate, validation_run) are submitted as
 #   `sbatch --ntasks={tasks}` with tasks = run.ranks, and their command starts MPI itself
 #   (`bpmpipe simulate` runs `{mpi} -n {tasks} bpmpipe ucs`).  The plugin refuses an
-#   `mpi` job of 1 task: use run.ranks >= 2 with this profile;
+#   `mpi` job of 1 task, so with run.ranks = 1 the rules carry no `mpi` resource and a
+#   test is a plain one-task job;
 # - CPUs requested are tasks x cpus_per_task, and cpus_per_task defaults to the rule's
 #   threads (= run.ranks, for local runs): so the MPI rules ask for 1 CPU per task;
 # - without slurmdbd sacct never reports completion: poll with squeue (works with

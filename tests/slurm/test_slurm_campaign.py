@@ -19,6 +19,9 @@ command that starts and resumes it, in this order:
 4. the same command again: it cancels the orphans first, then runs to the end (the
    failed run of step 1 is retried).
 
+5. one run of the campaign with `run.ranks: 1` (the default), in its own folder: a
+   one-task job without the `mpi` resource, which the plugin would refuse.
+
 Checked: the campaign completes; every run file (design and validation runs) records
 the SLURM job that made it and ``ranks`` (COMM_WORLD.size) = the job's tasks = 2; the
 runs that had finished before the SIGINT were not submitted again (same SLURM job id);
@@ -296,3 +299,20 @@ def test_results_equal_the_local_campaign_bit_for_bit(campaign):
     for name in ("optimum", "validation"):
         expected = json.loads(Path(getattr(local, name)).read_text())
         assert json.loads(Path(getattr(slurm, name)).read_text()) == expected, name
+
+
+def test_a_one_rank_test_is_a_plain_one_task_job(campaign, tmp_path):
+    # the default campaign's run.ranks = 1: no `mpi` resource (the plugin refuses an MPI
+    # job of one task), so the test runs as a plain process in a one-task allocation
+    root = copy_workflow(tmp_path / "one_rank")
+    (root / "one_rank.yaml").write_text("campaign: ci_slurm_1\nrun:\n  ranks: 1\n")
+    target = "results/ci_slurm_1/runs/f01.nc"
+    process = subprocess.run(
+        [*SLURM_RUN, target, "--configfile", "config/ci.yaml", "one_rank.yaml",
+         "--slurm-init-seconds-before-status-checks", "5"],
+        cwd=root, capture_output=True, text=True, timeout=TIMEOUT)
+    assert process.returncode == 0, (process.stdout + process.stderr)[-3000:]
+    with xr.open_dataset(root / target) as ds:
+        assert ds.attrs.get("slurm_job_id"), "not made by a SLURM job"
+        assert int(ds.attrs["ranks"]) == int(ds.attrs["slurm_ntasks"]) == 1
+    assert not wait_no_jobs(root)

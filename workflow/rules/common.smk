@@ -49,3 +49,20 @@ def report_files_before_checkpoint(wildcards):
 def report_files_after_checkpoint(name):
     """Input function: the report's files ``name`` for the validation seeds."""
     return lambda wildcards: report_inputs(L, planned_validation_seeds(wildcards))[name]
+
+
+def refuse_oversubscription():
+    """Refuse a local run whose tests have more ranks than Snakemake's cores.
+
+    Snakemake would cut a job's threads down to --cores, but the test would still start
+    RANKS ranks.  Checked when the run starts (onstart), where the executor is known: a
+    dry run, or a cluster executor (each test its own allocation), is not limited by the
+    submitting host's cores.
+    """
+    executor = workflow.executor_plugin
+    cores = workflow.resource_settings.cores
+    if (executor is not None and executor.common_settings.local_exec
+            and isinstance(cores, int) and RANKS > cores):
+        raise WorkflowError(
+            f"run.ranks = {RANKS} MPI ranks per test is more than the {cores} cores "
+            "Snakemake may use (--cores): lower run.ranks or give more cores")

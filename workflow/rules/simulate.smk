@@ -1,12 +1,13 @@
 # One virtual UCS test per design point.
 #
-# threads = run.ranks, and resources mpi/tasks: with run.ranks = 1 the test runs as a
-# plain process; with ranks > 1 `bpmpipe simulate` starts it as `{resources.mpi} -n
-# {resources.tasks} bpmpipe ucs ...`, locally or inside the SLURM allocation (the slurm
-# executor submits a rule with an mpi resource as `sbatch --ntasks={tasks}` and runs this
-# command as is; profiles/slurm asks for 1 CPU per task).  Locally a job holds one core per
-# rank (`threads`), so Snakemake runs at most cores // ranks tests at once: jobs x ranks
-# <= cores, never oversubscribed (the Snakefile refuses ranks > cores).
+# threads = run.ranks, resources MPI_JOB (Snakefile): with run.ranks = 1 the test runs as
+# a plain process (resource tasks = 1, no mpi: the slurm executor refuses a one-task MPI
+# job); with ranks > 1 `bpmpipe simulate` starts it as `{launcher} -n {tasks} bpmpipe ucs
+# ...`, locally or inside the SLURM allocation (the slurm executor submits a rule with an
+# mpi resource as `sbatch --ntasks={tasks}` and runs this command as is; profiles/slurm
+# asks for 1 CPU per task).  Locally a job holds one core per rank (`threads`), so
+# Snakemake runs at most cores // ranks tests at once: jobs x ranks <= cores, never
+# oversubscribed (a local run with ranks > cores is refused when it starts).
 #
 # Outcome (see bpmpipe.campaign.simulate): done -> run file; a simulation failure (exit 3)
 # -> a failure run file, the job succeeds, the report lists the run as failed with the
@@ -25,13 +26,13 @@ rule simulate:
     params:
         settings=design_run_settings,
         seed=lambda wildcards: SEED_OF[wildcards.run_id],
+        launcher=MPI_LAUNCHER,
     threads: RANKS
     resources:
-        mpi=MPI_LAUNCHER,
-        tasks=RANKS,
+        **MPI_JOB,
     log:
         L.log("simulate", "{run_id}"),
     shell:
         "python -m bpmpipe.campaign simulate --config {input.config} --specimen {input.specimen}"
         " --seed {params.seed} {params.settings} --out {output} --ranks {resources.tasks}"
-        " --mpi-launcher {resources.mpi} --label {wildcards.run_id} > {log} 2>&1"
+        " --mpi-launcher {params.launcher} --label {wildcards.run_id} > {log} 2>&1"

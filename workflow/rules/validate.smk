@@ -14,16 +14,16 @@ rule validation_run:
         L.validation_run("{seed}"),
     params:
         settings=lambda wildcards, input: quoted(set_arguments(validation_settings(input.optimum))),
+        launcher=MPI_LAUNCHER,
     threads: RANKS
     resources:
-        mpi=MPI_LAUNCHER,
-        tasks=RANKS,
+        **MPI_JOB,
     log:
         L.log("validation", "s{seed}"),
     shell:
         "python -m bpmpipe.campaign simulate --config {input.config}"
         " --specimen {input.specimen} --seed {wildcards.seed} {params.settings}"
-        " --out {output} --ranks {resources.tasks} --mpi-launcher {resources.mpi}"
+        " --out {output} --ranks {resources.tasks} --mpi-launcher {params.launcher}"
         " --label validation-s{wildcards.seed} > {log} 2>&1"
 
 

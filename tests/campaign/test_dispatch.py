@@ -1,0 +1,69 @@
+"""How the campaign's tests are dispatched: MPI resources, and the local core limit.
+
+The slurm executor submits a job with an ``mpi`` resource as ``sbatch --ntasks={tasks}``
+and refuses one of a single task, so a one-rank test must carry no ``mpi`` resource
+(with the default ``run.ranks: 1`` the default campaign could not go to SLURM at all
+before); a local run whose tests have more ranks than Snakemake's cores is refused before
+any job starts, but a dry run or a cluster run is not limited by the submitting host's
+cores.  The dry runs read the workflow only (no job runs; about 5 s each).
+"""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from conftest import copy_workflow
+
+SNAKEMAKE = str(Path(sys.executable).parent / "snakemake")
+
+
+@pytest.fixture
+def workflow_copy(tmp_path):
+    return copy_workflow(tmp_path / "wf")
+
+
+def with_ranks(root, ranks):
+    """A config file over the ci campaign with ``run.ranks = ranks``."""
+    path = root / f"ranks_{ranks}.yaml"
+    path.write_text(yaml.safe_dump({"run": {"ranks": ranks, "mpi_launcher": "mpiexec"}}))
+    return str(path)
+
+
+def snakemake(root, *arguments):
+    return subprocess.run([SNAKEMAKE, "--configfile", "config/ci.yaml", *arguments],
+                          cwd=root, capture_output=True, text=True, timeout=300)
+
+
+def simulation_resources(dry_run_output):
+    """The resources line of every simulate job of a dry run."""
+    jobs = dry_run_output.split("\n\n")
+    return [re.search(r"resources: (.*)", job).group(1) for job in jobs
+            if re.search(r"^rule simulate:", job, re.MULTILINE)]
+
+
+@pytest.mark.parametrize("ranks", [1, 4])
+def test_slurm_dry_run_gives_mpi_resources_only_to_multi_rank_tests(workflow_copy, ranks):
+    # 4 ranks on a 2-core submitting host: a cluster run is not limited by its cores
+    result = snakemake(workflow_copy, with_ranks(workflow_copy, ranks),
+                       "--workflow-profile", "profiles/slurm", "-n")
+    assert result.returncode == 0, result.stderr[-2000:]
+    resources = simulation_resources(result.stdout + result.stderr)
+    assert len(resources) > 10
+    for line in resources:
+        assert f"tasks={ranks}" in line
+        assert ("mpi=mpiexec" in line) == (ranks > 1), line
+
+
+def test_a_local_run_with_more_ranks_than_cores_is_refused_before_any_job(workflow_copy):
+    result = snakemake(workflow_copy, with_ranks(workflow_copy, 4), "--cores", "2")
+    assert result.returncode != 0
+    assert ("run.ranks = 4 MPI ranks per test is more than the 2 cores Snakemake may use"
+            in result.stderr)
+    assert not (workflow_copy / "results").exists()
+    # the same campaign dry-runs: nothing would be oversubscribed
+    assert snakemake(workflow_copy, with_ranks(workflow_copy, 4), "--cores", "2",
+                     "-n").returncode == 0
