@@ -6,14 +6,18 @@ format is described in ``docs/virtual-lab.md``)::
     format: bpmpipe-lab/1
     rock: Lac du Bonnet granite
     units: {stress: MPa, modulus: GPa, length: mm}   # of every number below
+    features: {tangent_window: 0.1}   # optional: windows of the curve features
     specimens:
       - id: LdB-ucs-01
         test: ucs                     # ucs | bts | triaxial (then also `confining`)
+        group: grey                   # optional: rock group; pooled per group
+        units: {stress: Pa, modulus: Pa, length: m}   # optional: this entry's own
         geometry: {diameter: 61, height: 152}        # a disc has `thickness`
         replicates: 1                 # > 1: the entry summarises that many specimens
         results: {ucs: 213, young: {mean: 69, sd: 5.8}, poisson: 0.26}
         curve:                        # optional; CSV relative to this file
           file: ldb-ucs-01.csv
+          rows: {first: 412, last: 2630}   # optional: the rows the features use
           columns:                    # role: the CSV column and its unit
             time: {column: t, unit: s}
             axial_stress: {column: sigma, unit: MPa}       # or axial_load (force)
@@ -59,6 +63,8 @@ UNITS = {
 #: curve column roles and the kind of their unit
 ROLES = {"time": "time", "axial_stress": "stress", "axial_load": "force",
          "axial_strain": "strain", "axial_displacement": "length", "lateral_strain": "strain"}
+#: columns of a raw machine record only (``lab import``), and the kind of their unit
+RAW_ROLES = {"circumference": "length"}
 #: SI unit written for each role
 SI_UNIT = {"time": "s", "axial_stress": "Pa", "axial_load": "N", "axial_strain": "1",
            "axial_displacement": "m", "lateral_strain": "1"}
@@ -88,14 +94,27 @@ class Curve:
 
     columns: dict
     file: str = ""
+    #: (first, last) data rows the features use, inclusive; None: all of them
+    span: tuple | None = None
+    #: what ``lab import`` found and did (a record; the analysis does not read it)
+    info: dict = field(default_factory=dict)
 
     def __eq__(self, other):
         return (isinstance(other, Curve) and self.columns.keys() == other.columns.keys()
+                and self.span == other.span and self.info == other.info
                 and all(np.array_equal(v, other.columns[k]) for k, v in self.columns.items()))
 
     @property
     def rows(self):
         return len(self.columns["time"])
+
+    @property
+    def used(self):
+        """The columns over :attr:`span` (all of them without one)."""
+        if self.span is None:
+            return self.columns
+        first, last = self.span
+        return {k: v[first: last + 1] for k, v in self.columns.items()}
 
 
 @dataclass
@@ -108,6 +127,7 @@ class LabSpecimen:
 
     id: str
     test: str
+    group: str | None = None
     confining: float | None = None
     replicates: int | None = None
     geometry: dict = field(default_factory=dict)
@@ -123,10 +143,14 @@ class LabData:
     specimens: list
     source: str = ""
     notes: str = ""
+    #: windows of the curve features (``tangent_window``, ``closure_window``)
+    features: dict = field(default_factory=dict)
 
     def __eq__(self, other):
-        return (isinstance(other, LabData) and (self.rock, self.source, self.notes)
-                == (other.rock, other.source, other.notes) and self.specimens == other.specimens)
+        return (isinstance(other, LabData)
+                and (self.rock, self.source, self.notes, self.features)
+                == (other.rock, other.source, other.notes, other.features)
+                and self.specimens == other.specimens)
 
 
 def schema():
@@ -204,7 +228,7 @@ def _number(text, csv_path, line, column):
     return value
 
 
-def read_curve(csv_path, columns, delimiter=",", context=""):
+def read_curve(csv_path, columns, delimiter=",", context="", check_time=True):
     """Read the declared columns of a curve CSV into SI arrays.
 
     Parameters
@@ -215,6 +239,9 @@ def read_curve(csv_path, columns, delimiter=",", context=""):
     delimiter : str
     context : str
         Which specimen the curve belongs to, for messages.
+    check_time : bool
+        Refuse a time column that does not increase (``lab import`` checks the clock
+        itself, :func:`bpmpipe.lab.record.clock_events`).
 
     Raises
     ------
@@ -277,10 +304,11 @@ def read_curve(csv_path, columns, delimiter=",", context=""):
                              f"{count} data rows; a curve needs at least {MIN_ROWS}")
     data = {}
     for role, spec in columns.items():
-        factor = UNITS[ROLES[role]][spec["unit"]] * spec.get("sign", 1)
+        kind = ROLES[role] if role in ROLES else RAW_ROLES[role]
+        factor = UNITS[kind][spec["unit"]] * spec.get("sign", 1)
         data[role] = np.asarray(cells[role]) * factor
     time = data["time"]
-    bad = np.flatnonzero(np.diff(time) <= 0.0)
+    bad = np.flatnonzero(np.diff(time) <= 0.0) if check_time else []
     if len(bad):
         k = int(bad[0]) + 1
         line = rows[k][0]
@@ -317,14 +345,14 @@ def read_labdata(path):
     if not isinstance(tree, dict):
         _fail(path, "top level", "must be a mapping (format, rock, units, specimens)")
     _check_schema(tree, path)
-    units = tree["units"]
-    factor = {"stress": UNITS["stress"][units["stress"]],
-              "modulus": UNITS["stress"][units["modulus"]], None: 1.0}
-    length = UNITS["length"][units["length"]]
     seen = set()
     specimens = []
     for k, entry in enumerate(tree["specimens"]):
         _check_specimen(entry, k, path, seen)
+        units = entry.get("units", tree["units"])
+        factor = {"stress": UNITS["stress"][units["stress"]],
+                  "modulus": UNITS["stress"][units["modulus"]], None: 1.0}
+        length = UNITS["length"][units["length"]]
         results = {name: _value(raw, factor[RESULT_KIND[name]])
                    for name, raw in entry.get("results", {}).items()}
         confining = entry.get("confining")
@@ -339,36 +367,62 @@ def read_labdata(path):
             spec = entry["curve"]
             csv_path = path.parent / spec["file"]
             curve = Curve(read_curve(csv_path, spec["columns"], spec.get("delimiter", ","),
-                                     f"specimen {entry['id']!r} of {path}"), spec["file"])
+                                     f"specimen {entry['id']!r} of {path}"), spec["file"],
+                          info=spec.get("import", {}))
+            if "rows" in spec:
+                first, last = spec["rows"]["first"], spec["rows"]["last"]
+                if not first + MIN_ROWS - 1 <= last < curve.rows:
+                    _fail(path, f"specimens[{k}] (id {entry['id']!r}).curve.rows",
+                          f"first {first}, last {last}: need first + {MIN_ROWS - 1} <= last "
+                          f"<= {curve.rows - 1} (the curve has {curve.rows} data rows)")
+                curve.span = (first, last)
         specimens.append(LabSpecimen(
-            id=entry["id"], test=entry["test"], confining=confining,
+            id=entry["id"], test=entry["test"], group=entry.get("group"), confining=confining,
             replicates=entry.get("replicates"),
             geometry={key: value * length for key, value in entry.get("geometry", {}).items()},
             results=results, curve=curve))
     return LabData(rock=tree["rock"], specimens=specimens, source=tree.get("source", ""),
-                   notes=tree.get("notes", ""))
+                   notes=tree.get("notes", ""), features=dict(tree.get("features", {})))
 
 
-def write_curve_csv(path, columns):
-    """Write SI curve columns (role -> array) as CSV with the roles as headers."""
+def write_curve_csv(path, columns, comments=()):
+    """Write SI curve columns (role -> array) as CSV with the roles as headers, after
+    ``comments`` as ``#`` lines (which :func:`read_curve` skips)."""
     roles = [role for role in ROLES if role in columns]
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
+        for line in comments:
+            fh.write(f"# {line}\n")
         out = csv.writer(fh)
         out.writerow(roles)
         for row in zip(*(columns[role] for role in roles), strict=True):
             out.writerow([repr(float(v)) for v in row])
 
 
-def curve_entry(file_name, columns):
+#: the units of every entry written in SI
+SI_UNITS = {"stress": "Pa", "modulus": "Pa", "length": "m"}
+
+
+def curve_entry(file_name, curve):
     """The ``curve`` mapping of a data set for a CSV written by :func:`write_curve_csv`."""
-    return {"file": file_name,
-            "columns": {role: {"column": role, "unit": SI_UNIT[role]}
-                        for role in ROLES if role in columns}}
+    entry = {"file": file_name}
+    if curve.span is not None:
+        entry["rows"] = {"first": int(curve.span[0]), "last": int(curve.span[1])}
+    entry["columns"] = {role: {"column": role, "unit": SI_UNIT[role]}
+                        for role in ROLES if role in curve.columns}
+    if curve.info:
+        entry["import"] = plain(curve.info, nonfinite_as_none=False)
+    return entry
 
 
-def specimen_entry(specimen, curve_file=None):
-    """The YAML mapping of one specimen in SI units (curve CSV named ``curve_file``)."""
+def specimen_entry(specimen, curve_file=None, units=False):
+    """The YAML mapping of one specimen in SI units (curve CSV named ``curve_file``);
+    with ``units`` it says so itself (``units: {stress: Pa, ...}``), so that pasted into
+    a set declared in other units it still reads right."""
     entry = {"id": specimen.id, "test": specimen.test}
+    if specimen.group is not None:
+        entry["group"] = specimen.group
+    if units:
+        entry["units"] = dict(SI_UNITS)
     if specimen.confining is not None:
         entry["confining"] = float(specimen.confining)
     if specimen.replicates is not None:
@@ -381,7 +435,7 @@ def specimen_entry(specimen, curve_file=None):
                                      nonfinite_as_none=False)
                             for k, v in specimen.results.items()}
     if specimen.curve is not None:
-        entry["curve"] = curve_entry(curve_file, specimen.curve.columns)
+        entry["curve"] = curve_entry(curve_file, specimen.curve)
     return entry
 
 
@@ -411,7 +465,9 @@ def write_labdata(data, path):
         tree["source"] = data.source
     if data.notes:
         tree["notes"] = data.notes
-    tree["units"] = {"stress": "Pa", "modulus": "Pa", "length": "m"}
+    tree["units"] = dict(SI_UNITS)
+    if data.features:
+        tree["features"] = dict(data.features)
     tree["specimens"] = entries
     write_text_atomic(path, yaml.safe_dump(tree, sort_keys=False, allow_unicode=True))
     return path
