@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from bpmpipe.lab.features import curve_features, moving_tangent
+from bpmpipe.lab.features import curve_features
 
 YOUNG = 50e9
 NU = 0.25
@@ -105,11 +105,6 @@ def test_no_volumetric_reversal_before_the_peak_gives_no_sigma_cd():
     features = curve_features(eps, YOUNG * eps, -NU * eps)
     assert math.isnan(features["sigma_cd_pa"])
     assert math.isnan(features["sigma_ci_pa"])  # a straight lateral curve departs nowhere
-
-
-def test_moving_tangent_is_the_local_slope():
-    eps = np.linspace(0.0, 1e-3, 101)
-    np.testing.assert_allclose(moving_tangent(eps, 3e10 * eps + 1e6, 3), 3e10, rtol=1e-9)
 
 
 def test_break_onset_marks_the_first_significant_breaks():

@@ -318,7 +318,9 @@ def test_lab_show_prints_every_specimen_and_the_mean_per_test_type(tmp_path, mon
     u1 = shown["specimens"][0]
     assert u1["values"]["young"][0] == pytest.approx(YOUNG, rel=1e-6)
     assert u1["values"]["poisson"][0] == pytest.approx(NU, rel=1e-6)
-    assert u1["curve"]["sigma_cc_pa"] is not None
+    # 60 samples: no window of 2 % of the peak holds five, and lab show says so
+    assert u1["curve"]["sigma_cc_pa"] is None
+    assert "closure window" in u1["not_determinable"]["sigma_cc_pa"]
     ucs = next(g for g in shown["groups"] if g["test"] == "ucs" and g["quantity"] == "ucs")
     assert ucs["mean"] == pytest.approx(160e6) and ucs["n"] == 2
     assert ucs["sd"] == pytest.approx(np.std([150e6, 170e6], ddof=1))

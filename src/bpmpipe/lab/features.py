@@ -12,17 +12,28 @@ E, E_50, nu       ISRM tangent fit over 40-60 % of peak, secant at 50 % (Bieniaw
                   Bernede 1979), via :func:`bpmpipe.lab.measure.ucs_responses`
 E_i               initial tangent: local quadratic regression at the first sample
                   (Savitzky & Golay 1964), over the first 5 % of peak
-sigma_cc          end of the concave toe: first stress at which the moving-point tangent
-                  stiffness reaches 98 % of E (Eberhardt et al. 1998)
+sigma_cc          end of the concave toe: first stress at which the tangent stiffness over
+                  a stress window (:func:`bpmpipe.lab.shape.tangent_profile`) reaches
+                  98 % of E (Eberhardt et al. 1998)
 sigma_cd          reversal of the volumetric strain eps_a + 2 eps_l (Bieniawski 1967;
-                  Martin & Chandler 1994)
+                  Martin & Chandler 1994): the vertex of a parabola fitted around it
 sigma_ci          lateral strain response, LSR (Nicksiar & Martin 2012)
 M                 post-peak modulus: slope of the descending branch (Tarasov & Potvin 2013)
 sigma_res         residual strength: the plateau after the drop (Fairhurst & Hudson 1999)
+shape             toe, secant/tangent, tangent profile, rounding: :mod:`bpmpipe.lab.shape`
 ================  ======================================================================
 
-A feature that the curve cannot give (no lateral strain, no volumetric reversal
-before the peak, no post-peak branch, no plateau) is NaN, never a guess.
+Every feature comes with its quality (:class:`Determined`): a value, or NaN and the
+reason the curve does not support it, never a guess.  Beyond the plain cases (no
+lateral strain, no volumetric reversal before the peak, no post-peak branch, no
+plateau), the noise of each signal is estimated from the curve
+(:func:`bpmpipe.lab.noise.noise_level`) and a threshold is "not determinable" when that
+noise hides it: sigma_cc when the tangent over its window is less precise than the 2 %
+its criterion needs, sigma_cd when its parabola vertex is uncertain by more than
+:data:`THRESHOLD_MAX_SE` of the peak, sigma_ci when the lateral departure is within
+:data:`NOISE_MULTIPLE` noise sds of the line or its maximum is spread over more than
+:data:`LSR_MAX_BAND` of the peak, the post-peak modulus with fewer than
+:data:`POST_PEAK_MIN_SAMPLES` samples in its band.
 
 References
 ----------
@@ -47,18 +58,34 @@ Tarasov, B. & Potvin, Y. (2013). Universal criteria for rock brittleness estimat
 under triaxial compression. Int. J. Rock Mech. Min. Sci. 59, 57-69.
 """
 
-import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from bpmpipe.lab.measure import ucs_responses
+from bpmpipe.lab.noise import noise_level
+from bpmpipe.lab.shape import TANGENT_WINDOW, fine_levels, shape_features, tangent_profile
 
 #: sigma_cc: the toe ends where the tangent stiffness reaches this fraction of E
 CLOSURE_STIFFNESS_FRACTION = 0.98
-#: moving-point regression half-window, as a fraction of the pre-peak samples ...
-MOVING_WINDOW_FRACTION = 0.01
-#: ... and at least this many samples either side
-MOVING_WINDOW_MIN = 2
+#: sigma_cc: full width of its tangent window (fraction of the peak stress): the 98 %
+#: criterion needs a local tangent, so narrower than the shape window; at 400 noise-free
+#: samples it still holds 8 (the piecewise tests of tests/lab/test_features.py)
+CLOSURE_WINDOW = 0.02
+#: a threshold is hidden by noise within this many noise sds
+NOISE_MULTIPLE = 3.0
+#: sigma_cd: the parabola through eps_v is fitted within this band (stress / peak) of
+#: the largest eps_v
+VOLUMETRIC_BAND = 0.15
+#: ... re-centred on the vertex this many times (a noisy largest sample is off-centre)
+VOLUMETRIC_ITERATIONS = 3
+#: sigma_cd is not determinable when its standard error exceeds this fraction of the peak
+THRESHOLD_MAX_SE = 0.02
+#: sigma_ci is not determinable when the lateral departure is within NOISE_MULTIPLE sds
+#: of its maximum over a stress band wider than this fraction of the peak
+LSR_MAX_BAND = 0.1
+#: the post-peak modulus needs at least this many samples in its band
+POST_PEAK_MIN_SAMPLES = 5
 #: E_i: the local quadratic fit spans the samples below this fraction of the peak
 INITIAL_WINDOW = 0.05
 #: post-peak modulus: fit over this band of the drop from the peak to the lowest stress
@@ -76,31 +103,18 @@ ROUNDING = 1e-9
 NAN = float("nan")
 
 
-def moving_tangent(strain, stress, half_window):
-    """Tangent stiffness d(stress)/d(strain) at every sample by moving-point regression.
+@dataclass(frozen=True)
+class Determined:
+    """A feature's value and how it was found; ``reason`` says why the curve does not
+    support it (then ``value`` is NaN), None when it does."""
 
-    Each sample gets the slope of the least-squares line through the samples within
-    ``half_window`` on either side (fewer at the ends), the method Eberhardt et al.
-    (1998) use to follow the stiffness of a loading curve through its stages.
-    """
-    eps = np.asarray(strain, float)
-    sig = np.asarray(stress, float)
-    n = len(eps)
-    # running sums give every window's regression in O(n)
-    cx = np.concatenate([[0.0], np.cumsum(eps)])
-    cy = np.concatenate([[0.0], np.cumsum(sig)])
-    cxx = np.concatenate([[0.0], np.cumsum(eps * eps)])
-    cxy = np.concatenate([[0.0], np.cumsum(eps * sig)])
-    lo = np.clip(np.arange(n) - half_window, 0, n)
-    hi = np.clip(np.arange(n) + half_window + 1, 0, n)
-    m = hi - lo
-    sx = cx[hi] - cx[lo]
-    sy = cy[hi] - cy[lo]
-    sxx = cxx[hi] - cxx[lo]
-    sxy = cxy[hi] - cxy[lo]
-    denom = m * sxx - sx * sx
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(denom > 0.0, (m * sxy - sx * sy) / denom, np.nan)
+    value: float
+    method: str
+    reason: str | None = None
+
+    @property
+    def determined(self):
+        return self.reason is None
 
 
 def initial_tangent(strain, stress, peak):
@@ -115,82 +129,155 @@ def initial_tangent(strain, stress, peak):
     return float(slope)
 
 
-def crack_closure(strain, stress, young, half_window):
-    """Crack closure stress sigma_cc and the axial strain there: the end of the
-    concave toe, where the moving-point tangent stiffness first reaches
-    :data:`CLOSURE_STIFFNESS_FRACTION` of the linear-elastic modulus (Eberhardt et al.
-    1998: closure is complete once the axial stiffness stops rising)."""
-    stiff = moving_tangent(strain, stress, half_window)
-    reached = np.flatnonzero(stiff >= CLOSURE_STIFFNESS_FRACTION * young)
+def crack_closure(strain, stress, young, window=CLOSURE_WINDOW):
+    """Crack closure stress sigma_cc, the axial strain there and the reason when not
+    determinable: the end of the concave toe, the first stress level (steps of 1 % of
+    the peak, interpolated linearly between them) at which the tangent over a stress
+    window of full width ``window`` reaches :data:`CLOSURE_STIFFNESS_FRACTION` of the
+    linear-elastic modulus (Eberhardt et al. 1998: closure is complete once the axial
+    stiffness stops rising).  Not determinable when the tangent's relative standard
+    error there exceeds half the criterion's margin (1 %): noise, not closure, would
+    decide where it is crossed."""
+    profile = tangent_profile(strain, stress, fine_levels(), window)
+    reached = np.flatnonzero(profile.tangent >= CLOSURE_STIFFNESS_FRACTION * young)
+    if not np.isfinite(profile.tangent).any():
+        return NAN, NAN, (f"no window of {window:.0%} of the peak holds enough samples "
+                          "(widen the closure window)")
     if len(reached) == 0:
-        return NAN, NAN
+        return NAN, NAN, f"the tangent never reaches {CLOSURE_STIFFNESS_FRACTION:.0%} of E"
     k = int(reached[0])
-    return float(stress[k]), float(strain[k])
+    margin = 0.5 * (1.0 - CLOSURE_STIFFNESS_FRACTION)
+    if profile.rel_se[k] > margin:
+        return NAN, NAN, (f"the tangent over a window of {window:.0%} of the peak is known "
+                          f"to ±{profile.rel_se[k]:.1%}; the 98 % criterion needs ±"
+                          f"{margin:.0%} (widen the closure window)")
+    level = profile.levels[k]
+    target = CLOSURE_STIFFNESS_FRACTION * young
+    if k > 0 and np.isfinite(profile.tangent[k - 1]):
+        # the crossing, interpolated linearly between the two levels around it
+        t0, t1 = profile.tangent[k - 1], profile.tangent[k]
+        level = profile.levels[k - 1] + (target - t0) / (t1 - t0) * (level - profile.levels[k - 1])
+    level *= profile.peak
+    order = np.argsort(stress, kind="stable")
+    return float(level), float(np.interp(level, stress[order], strain[order])), None
 
 
 def crack_damage(strain, stress, lateral):
-    """Crack damage stress sigma_cd (Pa) and its sample index: the stress at the
-    reversal of the volumetric strain eps_v = eps_a + 2 eps_l, its maximum on the
-    pre-peak branch (Bieniawski 1967; Martin & Chandler 1994).  NaN (and the index of
-    the peak) when eps_v still grows at the peak."""
+    """Crack damage stress sigma_cd (Pa), its sample index and the reason when not
+    determinable: the reversal of the volumetric strain eps_v = eps_a + 2 eps_l
+    (Bieniawski 1967; Martin & Chandler 1994), the vertex of the least-squares parabola
+    of eps_v on stress within :data:`VOLUMETRIC_BAND` of its largest sample (a noisy
+    record's largest sample is noise), re-centred on the vertex
+    :data:`VOLUMETRIC_ITERATIONS` times.  NaN (and the index of the peak) when eps_v
+    still grows at the peak, when the reversal is within the noise, or when the vertex
+    is uncertain by more than :data:`THRESHOLD_MAX_SE` of the peak (delta method on the
+    fit's covariance)."""
     volumetric = strain + 2.0 * lateral
+    last = len(stress) - 1
     k = int(np.argmax(volumetric))
-    if k >= len(stress) - 1:
-        return NAN, k
-    return float(stress[k]), k
+    if k >= last:
+        return NAN, last, "eps_v still rises at the peak"
+    noise = noise_level(volumetric)
+    if volumetric[k] - volumetric[last] <= NOISE_MULTIPLE * noise:
+        return NAN, last, (f"eps_v falls by {volumetric[k] - volumetric[last]:.2g} before "
+                           f"the peak, within {NOISE_MULTIPLE:g} noise sds ({noise:.2g})")
+    peak = float(stress.max())
+    s = stress / peak
+    if noise == 0.0:
+        return float(stress[k]), k, None
+    centre = s[k]
+    for _ in range(VOLUMETRIC_ITERATIONS):
+        near = np.abs(s - centre) <= VOLUMETRIC_BAND
+        if near.sum() < 4:
+            return NAN, last, "too few samples around the reversal of eps_v"
+        coef, cov = np.polyfit(s[near], volumetric[near], 2, cov=True)
+        c2, c1 = coef[0], coef[1]
+        if c2 >= 0.0:
+            return NAN, last, "eps_v has no maximum near its largest sample (noise)"
+        centre = -c1 / (2.0 * c2)
+    vertex = centre
+    grad = np.array([c1 / (2.0 * c2**2), -1.0 / (2.0 * c2)])
+    se = float(np.sqrt(grad @ cov[:2, :2] @ grad))
+    if se > THRESHOLD_MAX_SE or not s[near].min() <= vertex <= s[near].max():
+        return NAN, last, (f"the reversal of eps_v is at {vertex:.0%} ± {se:.0%} of the "
+                           f"peak; determinable needs ± {THRESHOLD_MAX_SE:.0%} (lateral or "
+                           "axial strain too noisy)")
+    return float(vertex * peak), int(np.argmin(np.abs(s - vertex))), None
 
 
 def crack_initiation(stress, lateral, end):
-    """Crack initiation stress sigma_ci (Pa) by the lateral strain response (LSR) of
-    Nicksiar & Martin (2012).
+    """Crack initiation stress sigma_ci (Pa) and the reason when not determinable, by
+    the lateral strain response (LSR) of Nicksiar & Martin (2012).
 
     On the axial stress - lateral strain curve a reference line joins the first sample
     to sample ``end`` (the crack damage point, or the peak where the volumetric strain
     does not reverse); sigma_ci is the stress at which the lateral strain differs most
     from that line.  The maximum marks the onset of extra lateral expansion exactly when
     the lateral compliance steps up there; for a smooth departure it lies somewhat above
-    the onset (the method's known bias).  NaN if the curve never leaves the line by
-    more than rounding (a straight lateral response has no departure).
+    the onset (the method's known bias).  NaN if the curve never leaves the line by more
+    than rounding or :data:`NOISE_MULTIPLE` noise sds, or if the departure stays within
+    that of its maximum over more than :data:`LSR_MAX_BAND` of the peak.
     """
     sig = stress[: end + 1]
     lat = -lateral[: end + 1]  # expansion positive
     if end < 2 or sig[-1] <= sig[0]:
-        return NAN
+        return NAN, "too few samples before the end of the reference line"
     line = lat[0] + (lat[-1] - lat[0]) * (sig - sig[0]) / (sig[-1] - sig[0])
-    k = int(np.argmax(line - lat))
-    if k == 0 or k == end or line[k] - lat[k] <= ROUNDING * np.abs(lat).max():
-        return NAN
-    return float(sig[k])
+    departure = line - lat
+    k = int(np.argmax(departure))
+    noise = noise_level(lat)
+    if k == 0 or k == end or departure[k] <= ROUNDING * np.abs(lat).max():
+        return NAN, "the lateral strain does not depart from the straight line"
+    if departure[k] <= NOISE_MULTIPLE * noise * np.sqrt(2.0):
+        return NAN, (f"the lateral departure ({departure[k]:.2g}) is within "
+                     f"{NOISE_MULTIPLE:g} noise sds of the line (noise {noise:.2g})")
+    band = sig[departure >= departure[k] - NOISE_MULTIPLE * noise]
+    spread = float(band.max() - band.min()) / float(stress.max())
+    if spread > LSR_MAX_BAND:
+        return NAN, (f"the lateral departure is within {NOISE_MULTIPLE:g} noise sds of its "
+                     f"maximum from {band.min() / stress.max():.0%} to "
+                     f"{band.max() / stress.max():.0%} of the peak")
+    return float(sig[k]), None
 
 
 def post_peak(strain, stress, peak_index):
-    """Post-peak modulus M (Pa, negative on a softening branch) and residual strength.
+    """Post-peak modulus M (Pa, negative on a softening branch), residual strength, and
+    the reason M is not determinable (None when it is).
 
     M is the slope of the straight line fitted to the descending branch between
     :data:`POST_PEAK_BAND` of the drop from the peak to the lowest post-peak stress
-    (the post-peak modulus of Tarasov & Potvin 2013).  The residual strength is the
-    mean stress over the last :data:`RESIDUAL_TAIL` of the post-peak strain if the
-    stress changes there by less than :data:`RESIDUAL_FLATNESS` (the plateau of the
-    complete curve, Fairhurst & Hudson 1999); NaN if the test ended before a plateau.
+    (the post-peak modulus of Tarasov & Potvin 2013), when at least
+    :data:`POST_PEAK_MIN_SAMPLES` samples lie in that band and the drop exceeds
+    :data:`NOISE_MULTIPLE` stress noise sds.  The residual strength is the mean stress
+    over the last :data:`RESIDUAL_TAIL` of the post-peak strain if the stress changes
+    there by less than :data:`RESIDUAL_FLATNESS` (the plateau of the complete curve,
+    Fairhurst & Hudson 1999); NaN if the test ended before a plateau.
     """
     eps = strain[peak_index:]
     sig = stress[peak_index:]
     if len(sig) < 3:
-        return NAN, NAN
+        return NAN, NAN, "the record ends at the peak"
     low = float(sig.min())
     drop = sig[0] - low
     band = (sig >= low + POST_PEAK_BAND[0] * drop) & (sig <= low + POST_PEAK_BAND[1] * drop)
     # only the first descent: samples before the stress first enters the bottom of the drop
     first_low = int(np.argmax(sig <= low + POST_PEAK_BAND[0] * drop))
     band[first_low:] = False
-    modulus = float(np.polyfit(eps[band], sig[band], 1)[0]) if band.sum() >= 2 else NAN
+    noise = noise_level(stress[: peak_index + 1])
+    if drop <= NOISE_MULTIPLE * noise:
+        modulus, why = NAN, "no post-peak drop beyond the noise"
+    elif band.sum() < POST_PEAK_MIN_SAMPLES:
+        modulus, why = NAN, (f"{int(band.sum())} samples on the descending branch; "
+                             f"{POST_PEAK_MIN_SAMPLES} needed (a sudden failure)")
+    else:
+        modulus, why = float(np.polyfit(eps[band], sig[band], 1)[0]), None
     tail = eps >= eps[-1] - RESIDUAL_TAIL * (eps[-1] - eps[0])
     residual = NAN
     if tail.sum() >= 2:
         level = float(sig[tail].mean())
         if level > 0.0 and float(np.ptp(sig[tail])) < RESIDUAL_FLATNESS * level:
             residual = level
-    return modulus, residual
+    return modulus, residual, why
 
 
 def break_onset(stress, breaks, peak_index):
@@ -205,28 +292,36 @@ def break_onset(stress, breaks, peak_index):
     return float(stress[k])
 
 
-def curve_features(axial_strain, axial_stress, lateral_strain=None, breaks=None):
-    """Every feature of a compression curve (stress in Pa, strains dimensionless).
+def curve_assessment(axial_strain, axial_stress, lateral_strain=None, breaks=None,
+                     window=TANGENT_WINDOW, closure_window=CLOSURE_WINDOW):
+    """Every feature of a compression curve with its quality (:class:`Determined`).
 
     Parameters
     ----------
     axial_strain, axial_stress : array_like
-        The curve in loading order, compression positive.  For a triaxial test pass the
-        deviator stress sigma_1 - sigma_3 and strains measured from the start of the
-        axial loading; the thresholds are then deviator stresses.
+        The curve in loading order, compression positive, strain counted from the
+        seating point.  For a triaxial test pass the deviator stress sigma_1 - sigma_3
+        and strains measured from the start of the axial loading; the thresholds are
+        then deviator stresses.
     lateral_strain : array_like, optional
         Lateral (radial) strain, expansion negative.  Without it nu, sigma_ci and
-        sigma_cd are NaN.
+        sigma_cd are not determinable.
     breaks : array_like, optional
         Cumulative bond breaks (simulated curves); gives ``sigma_ci_breaks_pa``.
+    window, closure_window : float
+        Full widths of the tangent windows of the shape features and of sigma_cc, as
+        fractions of the peak stress.
 
     Returns
     -------
     dict
-        ``peak_pa``, ``strain_at_peak``, ``young_pa``, ``young_secant_pa``, ``poisson``,
-        ``young_initial_pa``, ``sigma_cc_pa``, ``strain_cc``, ``sigma_ci_pa``,
-        ``sigma_cd_pa``, ``post_peak_modulus_pa``, ``residual_pa`` and, with ``breaks``,
-        ``sigma_ci_breaks_pa``.
+        Feature name -> :class:`Determined`: ``peak_pa``, ``strain_at_peak``,
+        ``young_pa``, ``young_secant_pa``, ``poisson``, ``young_initial_pa``,
+        ``sigma_cc_pa``, ``strain_cc``, ``sigma_ci_pa``, ``sigma_cd_pa``,
+        ``post_peak_modulus_pa``, ``residual_pa``, the shape features of
+        :func:`bpmpipe.lab.shape.shape_features`, the noise estimates
+        ``stress_noise_pa``, ``strain_noise`` (and ``lateral_noise``) and, with
+        ``breaks``, ``sigma_ci_breaks_pa``.
 
     Raises
     ------
@@ -241,28 +336,59 @@ def curve_features(axial_strain, axial_stress, lateral_strain=None, breaks=None)
     peak_index = int(np.argmax(sig))
     peak = float(sig[peak_index])
     pre = slice(0, peak_index + 1)
-    half = max(MOVING_WINDOW_MIN, int(math.ceil(MOVING_WINDOW_FRACTION * (peak_index + 1))))
-    sigma_cc, strain_cc = crack_closure(eps[pre], sig[pre], isrm["young_pa"], half)
-    sigma_cd = sigma_ci = NAN
+    out = {}
+
+    def put(name, value, method, reason=None):
+        out[name] = Determined(NAN if reason else float(value), method, reason)
+
+    isrm_method = "ISRM: line over 40-60 % of the peak (Bieniawski & Bernede 1979)"
+    put("peak_pa", peak, "largest stress")
+    put("strain_at_peak", isrm["strain_at_peak"], "axial strain at the largest stress")
+    put("young_pa", isrm["young_pa"], isrm_method)
+    put("young_secant_pa", isrm["young_secant_pa"], "secant at 50 % of the peak (ISRM)")
+    no_lateral = None if has_lateral else "no lateral strain in the record"
+    put("poisson", isrm["poisson"], isrm_method, no_lateral)
+    e_i = initial_tangent(eps[pre], sig[pre], peak)
+    put("young_initial_pa", e_i, "local quadratic over the first 5 % of the peak "
+        "(Savitzky & Golay 1964)", None if e_i == e_i else "fewer than three samples "
+        "below 5 % of the peak")
+    sigma_cc, strain_cc, why = crack_closure(eps[pre], sig[pre], isrm["young_pa"],
+                                             closure_window)
+    closure = (f"tangent over {closure_window:.0%} of the peak first reaches 98 % of E "
+               "(Eberhardt et al. 1998)")
+    put("sigma_cc_pa", sigma_cc, closure, why)
+    put("strain_cc", strain_cc, closure, why)
     if has_lateral:
-        sigma_cd, cd_index = crack_damage(eps[pre], sig[pre], lat[pre])
-        sigma_ci = crack_initiation(sig[pre], lat[pre], cd_index)
-    modulus, residual = post_peak(eps, sig, peak_index)
-    features = {
-        "peak_pa": peak,
-        "strain_at_peak": isrm["strain_at_peak"],
-        "young_pa": isrm["young_pa"],
-        "young_secant_pa": isrm["young_secant_pa"],
-        "poisson": isrm["poisson"] if has_lateral else NAN,
-        "young_initial_pa": initial_tangent(eps[pre], sig[pre], peak),
-        "sigma_cc_pa": sigma_cc,
-        "strain_cc": strain_cc,
-        "sigma_ci_pa": sigma_ci,
-        "sigma_cd_pa": sigma_cd,
-        "post_peak_modulus_pa": modulus,
-        "residual_pa": residual,
-    }
+        sigma_cd, cd_index, why_cd = crack_damage(eps[pre], sig[pre], lat[pre])
+        sigma_ci, why_ci = crack_initiation(sig[pre], lat[pre], cd_index)
+    else:
+        sigma_cd = sigma_ci = NAN
+        why_cd = why_ci = no_lateral
+    put("sigma_cd_pa", sigma_cd, "reversal of eps_a + 2 eps_l (Martin & Chandler 1994)",
+        why_cd)
+    put("sigma_ci_pa", sigma_ci, "lateral strain response (Nicksiar & Martin 2012)", why_ci)
+    modulus, residual, why_m = post_peak(eps, sig, peak_index)
+    put("post_peak_modulus_pa", modulus, "line over 25-75 % of the drop (Tarasov & Potvin "
+        "2013)", why_m)
+    put("residual_pa", residual, "plateau after the drop (Fairhurst & Hudson 1999)",
+        None if residual == residual else "no plateau before the record ends")
+    shape, _ = shape_features(eps[pre], sig[pre], window)
+    for name, (value, reason) in shape.items():
+        put(name, value, f"tangent profile, window {window:.0%} of the peak "
+            "(bpmpipe.lab.shape)", reason)
+    noise = "MAD of second differences (Gasser et al. 1986)"
+    put("stress_noise_pa", noise_level(sig[pre]), noise)
+    put("strain_noise", noise_level(eps[pre]), noise)
+    if has_lateral:
+        put("lateral_noise", noise_level(lat[pre]), noise)
     if breaks is not None:
-        features["sigma_ci_breaks_pa"] = break_onset(sig, np.asarray(breaks, float),
-                                                     peak_index)
-    return features
+        put("sigma_ci_breaks_pa", break_onset(sig, np.asarray(breaks, float), peak_index),
+            "cumulative breaks reach 1 % of those at the peak (project convention)")
+    return out
+
+
+def curve_features(axial_strain, axial_stress, lateral_strain=None, breaks=None,
+                   window=TANGENT_WINDOW, closure_window=CLOSURE_WINDOW):
+    """The values of :func:`curve_assessment` (NaN where not determinable), by name."""
+    return {name: d.value for name, d in curve_assessment(
+        axial_strain, axial_stress, lateral_strain, breaks, window, closure_window).items()}
