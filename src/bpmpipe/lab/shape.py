@@ -72,7 +72,9 @@ def deming_slope(x, y, ratio):
         slope = sxy / sxx
     else:
         d = syy - ratio * sxx
-        slope = (d + np.sqrt(d * d + 4.0 * ratio * sxy * sxy)) / (2.0 * sxy)
+        root = np.sqrt(d * d + 4.0 * ratio * sxy * sxy)
+        # the same number either way; the second form avoids cancellation when d < 0
+        slope = (d + root) / (2.0 * sxy) if d >= 0.0 else 2.0 * ratio * sxy / (root - d)
     return slope, my - slope * mx
 
 

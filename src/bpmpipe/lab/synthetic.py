@@ -98,16 +98,36 @@ def lateral_strain(spec, s):
     return 0.5 * (volumetric - specimen_strain(spec, s))
 
 
-def shape_truth(spec):
+def windowed_line(spec, s, half):
+    """Slope (as a tangent modulus, Pa) and strain intercept of the least-squares line
+    of strain on stress over samples spread evenly over s +- half: for the cubic
+    eps(s) the slope is eps'(s) + eps'''(s) half^2 / 10, and the line passes through
+    the window's mean strain eps(s) + eps''(s) half^2 / 6 (moments of a uniform
+    window)."""
+    p, e, b, m = spec.peak, spec.young_max, spec.beta, spec.s_max_tangent
+    slope = p / e * (1.0 + b * (s - m) ** 2 + b * half**2 / 5.0)  # d eps / d s
+    mean = specimen_strain(spec, s) + p / e * 2.0 * b * (s - m) * half**2 / 6.0
+    return p / slope, mean - slope * s
+
+
+def shape_truth(spec, window=None):
     """The curve-shape features of the specimen's exact curve (definitions in
-    :mod:`bpmpipe.lab.comparable`, with the tangent taken exactly, not over a window)."""
-    e50 = tangent(spec, 0.5)
+    :mod:`bpmpipe.lab.comparable`): with the tangent taken exactly, or, given the
+    ``window`` of :func:`bpmpipe.lab.shape.tangent_profile`, as that estimator gives
+    them on evenly spread noise-free samples (:func:`windowed_line`; the reference
+    line over 40-60 %).  The largest tangent and the rounding are the exact ones."""
+    if window is None:
+        e50 = tangent(spec, 0.5)
+        intercept = specimen_strain(spec, 0.5) - 0.5 * spec.peak / e50
+        initial = tangent(spec, 0.1) / e50
+    else:
+        e50, intercept = windowed_line(spec, 0.5, 0.1)
+        initial = windowed_line(spec, 0.1, min(0.5 * window, 0.1))[0] / e50
     peak_strain = specimen_strain(spec, 1.0)
-    intercept = specimen_strain(spec, 0.5) - 0.5 * spec.peak / e50
     return {
         "toe_fraction": intercept / peak_strain,
         "secant_over_tangent": 0.5 * spec.peak / (intercept + 0.5 * spec.peak / e50) / e50,
-        "initial_over_tangent": tangent(spec, 0.1) / e50,
+        "initial_over_tangent": initial,
         "rounding": tangent(spec, 0.95) / spec.young_max,
         "stress_at_max_tangent": spec.s_max_tangent,
         "tangent_at_50_pa": e50,
