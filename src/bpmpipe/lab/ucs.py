@@ -16,8 +16,10 @@ import numpy as np
 
 from bpmpipe.dem.model import Model
 from bpmpipe.dem.walls import PlanarWalls
+from bpmpipe.lab.comparable import for_test
 from bpmpipe.lab.curves import rows_to_curves
 from bpmpipe.lab.driver import Checkpoint, Restart, run_loading
+from bpmpipe.lab.features import curve_features
 from bpmpipe.lab.harness import (
     TestResult,
     build_model,
@@ -178,6 +180,12 @@ def run_ucs(specimen: Specimen, params: dict, progress: Callable[[str], None] | 
     curves = rows_to_curves(rows, UcsLoading.columns)
     responses = ucs_responses(curves["axial_strain"], curves["lateral_strain"],
                               curves["axial_stress"])
+    # the comparable curve features (bpmpipe.lab.comparable) that ucs_responses does not
+    # already report, so that lab and model curves are compared on the same list
+    features = curve_features(curves["axial_strain"], curves["axial_stress"],
+                              curves["lateral_strain"])
+    responses.update({f.name: features[f.name] for f in for_test("ucs")
+                      if f.name not in responses and f.name != "peak_pa"})
     tension, shear = model.break_counts()
     responses.update({
         "breaks_tension": int(tension),
