@@ -160,10 +160,16 @@ def plot_lab_curve(curve, path):
 
 
 def _profile_axes(ax, curves):
+    from bpmpipe.lab.shape import PROFILE_LEVELS
+
     for k, c in enumerate(curves):
         p = c.profile
         ref = c.features["tangent_at_50_pa"].value
         ax.plot(p.levels, p.tangent / ref, color=f"C{k % 10}", lw=1.0, label=c.label)
+        # the fixed levels of the comparable profile (tangent_profile_10 ... _90)
+        fixed = [c.features[f"tangent_profile_{round(100 * s):02d}"].value
+                 for s in PROFILE_LEVELS]
+        ax.plot(PROFILE_LEVELS, fixed, "o", color=f"C{k % 10}", ms=3)
     ax.axhline(1.0, color="0.6", lw=0.6, ls=":")
     ax.set_xlim(0.0, 1.0)
     ax.set_xlabel("stress / peak")
