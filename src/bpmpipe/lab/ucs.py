@@ -137,6 +137,16 @@ class UcsLoading:
         return cls(state["height0"], state["area0"], gauge)
 
 
+def comparable_responses(curves, responses):
+    """The comparable curve features (:mod:`bpmpipe.lab.comparable`) of a UCS test's
+    curves that ``responses`` (from :func:`bpmpipe.lab.measure.ucs_responses`) does not
+    already hold, so that lab and model curves are compared on the same list."""
+    features = curve_features(curves["axial_strain"], curves["axial_stress"],
+                              curves["lateral_strain"])
+    return {f.name: features[f.name] for f in for_test("ucs")
+            if f.name not in responses and f.name != "peak_pa"}
+
+
 def run_ucs(specimen: Specimen, params: dict, progress: Callable[[str], None] | None = None,
             domain=None, restart: str | os.PathLike | None = None,
             resume: Restart | None = None,
@@ -180,12 +190,7 @@ def run_ucs(specimen: Specimen, params: dict, progress: Callable[[str], None] | 
     curves = rows_to_curves(rows, UcsLoading.columns)
     responses = ucs_responses(curves["axial_strain"], curves["lateral_strain"],
                               curves["axial_stress"])
-    # the comparable curve features (bpmpipe.lab.comparable) that ucs_responses does not
-    # already report, so that lab and model curves are compared on the same list
-    features = curve_features(curves["axial_strain"], curves["axial_stress"],
-                              curves["lateral_strain"])
-    responses.update({f.name: features[f.name] for f in for_test("ucs")
-                      if f.name not in responses and f.name != "peak_pa"})
+    responses.update(comparable_responses(curves, responses))
     tension, shear = model.break_counts()
     responses.update({
         "breaks_tension": int(tension),
