@@ -160,3 +160,16 @@ def test_implausible_curves_name_the_column_and_the_cause(tmp_path):
     forced = import_machine_curve(tmp_path / "raw.csv", **base, **cases[0][0], force=True)
     assert forced.curve.info["forced"]
     assert math.isfinite(forced.curve.used["axial_strain"][-1])
+
+
+def test_clock_events_name_the_lines_of_the_file_and_the_import_is_recorded(tmp_path):
+    record = machine_record(SPEC)
+    write_machine_record(tmp_path / "raw.csv", record, ["a comment", "another"])
+    specimen = import_machine_curve(tmp_path / "raw.csv", specimen_id="S", test="ucs",
+                                    diameter=SPEC.diameter, length=SPEC.height,
+                                    machine_compliance=SPEC.compliance, rate=SPEC.rate,
+                                    **COLUMNS)
+    info = specimen.curve.info
+    # two comment lines and the header come before data row 0
+    assert [e["line"] for e in info["clock"]] == [SPEC.clock_step_row + 4, SPEC.gap_row + 4]
+    assert info["settings"]["rate_hz"] == SPEC.rate and info["bpmpipe_version"]

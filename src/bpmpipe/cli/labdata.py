@@ -239,8 +239,12 @@ def cmd_lab_example(args):
     from bpmpipe.lab.synthetic import RecordSpec, machine_record, write_machine_record
 
     check_out(args.out, "--out")
+    import bpmpipe
+
     spec = RecordSpec(seed=args.seed)
-    write_machine_record(args.out, machine_record(spec))
+    write_machine_record(args.out, machine_record(spec), [
+        f"synthetic machine record (bpmpipe {bpmpipe.__version__}, "
+        "bpmpipe.lab.synthetic.machine_record)", f"{spec}"])
     say(f"wrote {args.out}: a synthetic 1 Hz UCS record (D {spec.diameter * 1e3:g} mm, H "
         f"{spec.height * 1e3:g} mm; load offset, seating travel, toe, noise, a clock step "
         "back and a gap, retraction). Import it with:")

@@ -228,7 +228,8 @@ def _number(text, csv_path, line, column):
     return value
 
 
-def read_curve(csv_path, columns, delimiter=",", context="", check_time=True):
+def read_curve(csv_path, columns, delimiter=",", context="", check_time=True,
+               with_lines=False):
     """Read the declared columns of a curve CSV into SI arrays.
 
     Parameters
@@ -242,6 +243,8 @@ def read_curve(csv_path, columns, delimiter=",", context="", check_time=True):
     check_time : bool
         Refuse a time column that does not increase (``lab import`` checks the clock
         itself, :func:`bpmpipe.lab.record.clock_events`).
+    with_lines : bool
+        Also return the file's line number of every data row (an int array).
 
     Raises
     ------
@@ -318,6 +321,8 @@ def read_curve(csv_path, columns, delimiter=",", context="", check_time=True):
             f"line {line}, column {columns['time']['column']!r}: time "
             f"{cells['time'][k]:g} {unit} does not increase (previous row "
             f"{cells['time'][k - 1]:g} {unit}); time must increase row by row")
+    if with_lines:
+        return data, np.array([line for line, _ in rows[:count]])
     return data
 
 

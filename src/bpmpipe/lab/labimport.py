@@ -36,6 +36,7 @@ import math
 
 import numpy as np
 
+import bpmpipe
 from bpmpipe.errors import FileInputError, InputError, SimulationError
 from bpmpipe.lab.labdata import Curve, LabSpecimen, read_curve
 from bpmpipe.lab.measure import ucs_responses
@@ -204,21 +205,26 @@ def import_machine_curve(raw_path, *, specimen_id, test, time, load, displacemen
         columns["lateral_strain"] = lateral
     if circumference is not None:
         extra["circumference"] = circumference
-    raw = read_curve(raw_path, {**columns, **extra}, delimiter,
-                     f"raw record of {specimen_id!r}", check_time=False)
+    raw, lines = read_curve(raw_path, {**columns, **extra}, delimiter,
+                            f"raw record of {specimen_id!r}", check_time=False,
+                            with_lines=True)
     rows = len(raw["time"])
-    info = {"raw": str(raw_path)}
+    info = {"raw": str(raw_path), "bpmpipe_version": bpmpipe.__version__,
+            "settings": {"test": test, "diameter_m": diameter, "length_m": length,
+                         "columns": {**columns, **extra}, "from_row": from_row,
+                         "seating_load_n": seating_load, "tail_fraction": tail_fraction,
+                         "rate_hz": rate, "force": force}}
 
     events = clock_events(raw["time"])
-    info["clock"] = [{"row": e.row, "line": e.row + 2, "kind": e.kind, "step_s": e.step_s}
-                     for e in events]
+    info["clock"] = [{"row": e.row, "line": int(lines[e.row]), "kind": e.kind,
+                      "step_s": e.step_s} for e in events]
     backs = [e for e in events if e.kind == "step back"]
     if rate is None:
         if backs:
             e = backs[0]
             raise FileInputError(
                 "raw record", raw_path,
-                f"line {e.row + 2} (data row {e.row}), column {time['column']!r}: the "
+                f"line {lines[e.row]} (data row {e.row}), column {time['column']!r}: the "
                 f"clock steps back by {-e.step_s:g} s ({len(backs)} step(s) back, "
                 f"{len(events) - len(backs)} gap(s)); import by sample index with "
                 "--rate (e.g. --rate 1Hz) if the rows are evenly logged")

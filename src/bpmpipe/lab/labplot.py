@@ -69,8 +69,7 @@ def curves_of(path, tangent_window=None, closure_window=None):
             raise FileInputError("run file", path, f"a {test} test has no compression curve")
         stress_name = "curve_deviator_stress" if test == "triaxial" else "curve_axial_stress"
         strain = ds["curve_axial_strain"].to_numpy()
-        win = {"window": tangent_window or feature_windows_default()["window"],
-               "closure_window": closure_window or feature_windows_default()["closure_window"]}
+        win = feature_windows(None, tangent_window, closure_window)
         return [_make(f"{path.stem} (virtual {test})", path.stem, strain - strain[0],
                       ds[stress_name].to_numpy(), ds["curve_lateral_strain"].to_numpy(),
                       (0, len(strain) - 1), win)]
@@ -86,13 +85,6 @@ def curves_of(path, tangent_window=None, closure_window=None):
         span = s.curve.span or (0, s.curve.rows - 1)
         out.append(_make(s.id, path.stem, strain, stress, lateral, span, win))
     return out
-
-
-def feature_windows_default():
-    """The default feature windows (no data set to take them from)."""
-    from bpmpipe.lab.labdata import LabData
-
-    return feature_windows(LabData(rock="", specimens=[]))
 
 
 def plot_sources(paths, out_dir, tangent_window=None, closure_window=None):

@@ -30,11 +30,13 @@ SIGMA1_FEATURES = frozenset({"peak_pa", "sigma_cc_pa", "sigma_ci_pa", "sigma_cd_
                              "residual_pa"})
 
 
-def windows(data, tangent_window=None, closure_window=None):
-    """The feature windows: given ones, else the data set's, else the defaults."""
-    return {"window": tangent_window or data.features.get("tangent_window", TANGENT_WINDOW),
-            "closure_window": closure_window or data.features.get("closure_window",
-                                                                  CLOSURE_WINDOW)}
+def windows(data=None, tangent_window=None, closure_window=None):
+    """The feature windows: given ones, else the data set's (if any), else the
+    defaults."""
+    stated = data.features if data is not None else {}
+    return {"window": tangent_window or stated.get("tangent_window", TANGENT_WINDOW),
+            "closure_window": closure_window or stated.get("closure_window",
+                                                           CLOSURE_WINDOW)}
 
 
 def compression_curve(specimen):

@@ -216,10 +216,13 @@ def machine_record(spec=None):
     return MachineRecord(columns, truth)
 
 
-def write_machine_record(path, record):
-    """Write a record's columns as a CSV with a header line, atomically."""
+def write_machine_record(path, record, comments=()):
+    """Write a record's columns as a CSV with a header line, after ``comments`` as
+    ``#`` lines, atomically."""
     names = list(record.columns)
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
+        for line in comments:
+            fh.write(f"# {line}\n")
         out = csv.writer(fh)
         out.writerow(names)
         for row in zip(*(record.columns[n] for n in names), strict=True):
