@@ -138,6 +138,8 @@ def test_a_logging_gap_is_reported(tmp_path, monkeypatch, capsys):
     raw, record = record_file(tmp_path, clock_step_row=None)
     assert import_into(tmp_path, monkeypatch, raw) == 0
     assert f"gap of 103 s before line {record.truth['gap_row'] + 2}" in capsys.readouterr().err
+    assert import_into(tmp_path, monkeypatch, raw, "--refuse-gaps", specimen="S2") == 2
+    assert "logging gap of 103 s" in capsys.readouterr().err
 
 
 def test_feature_windows_are_in_stress_units_and_settable(tmp_path, monkeypatch, capsys):

@@ -202,7 +202,8 @@ def cmd_lab_import(args):
             group=args.group, from_row=args.from_row,
             seating_load=_quantity("--seating-load", args.seating_load, "force"),
             tail_fraction=args.tail_fraction,
-            rate=_quantity("--rate", args.rate, "rate"), force=args.force)
+            rate=_quantity("--rate", args.rate, "rate"), refuse_gaps=args.refuse_gaps,
+            force=args.force)
     except InputError as exc:
         if exc.parameter not in IMPORT_OPTIONS:
             raise
@@ -319,6 +320,8 @@ def register(sub):
     imp.add_argument("--rate", metavar="RATE",
                      help="logging rate, e.g. 1Hz: time from the sample index (for a clock "
                           "that steps back)")
+    imp.add_argument("--refuse-gaps", action="store_true",
+                     help="refuse a record with a logging gap (default: report it, keep it)")
     imp.add_argument("--force", action="store_true",
                      help="import an implausible curve anyway (reported)")
     imp.add_argument("--confining", type=float, metavar="MPA",

@@ -125,7 +125,7 @@ def import_machine_curve(raw_path, *, specimen_id, test, time, load, displacemen
                          machine_compliance=None, lateral=None, circumference=None,
                          confining=None, delimiter=",", group=None, from_row=None,
                          seating_load=None, tail_fraction=TAIL_FRACTION, rate=None,
-                         force=False):
+                         refuse_gaps=False, force=False):
     """Read a raw machine CSV and return a specimen of the lab data format (SI).
 
     Parameters
@@ -159,7 +159,10 @@ def import_machine_curve(raw_path, *, specimen_id, test, time, load, displacemen
         reversing ram cuts).
     rate : float, optional
         Logging rate (Hz): time is then the sample index / rate, and a clock that steps
-        back is no obstacle.
+        back is no obstacle (the rows missing in a logging gap then leave no trace in
+        the time column; the gap is still reported).
+    refuse_gaps : bool
+        Refuse a record with a logging gap instead of reporting it.
     force : bool
         Import even an implausible curve (the violations are then in ``info``).
 
@@ -213,12 +216,19 @@ def import_machine_curve(raw_path, *, specimen_id, test, time, load, displacemen
             "settings": {"test": test, "diameter_m": diameter, "length_m": length,
                          "columns": {**columns, **extra}, "from_row": from_row,
                          "seating_load_n": seating_load, "tail_fraction": tail_fraction,
-                         "rate_hz": rate, "force": force}}
+                         "rate_hz": rate, "refuse_gaps": refuse_gaps, "force": force}}
 
     events = clock_events(raw["time"])
     info["clock"] = [{"row": e.row, "line": int(lines[e.row]), "kind": e.kind,
                       "step_s": e.step_s} for e in events]
     backs = [e for e in events if e.kind == "step back"]
+    gaps = [e for e in events if e.kind == "gap"]
+    if refuse_gaps and gaps:
+        e = gaps[0]
+        raise FileInputError(
+            "raw record", raw_path,
+            f"line {lines[e.row]} (data row {e.row}), column {time['column']!r}: a logging "
+            f"gap of {e.step_s:g} s ({len(gaps)} gap(s) in all; refused as asked)")
     if rate is None:
         if backs:
             e = backs[0]
