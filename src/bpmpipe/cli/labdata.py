@@ -25,8 +25,7 @@ DERIVED = "*"
 IMPORT_OPTIONS = {"diameter": "--diameter", "length": "--length",
                   "machine_stiffness": "--machine-stiffness",
                   "machine_compliance": "--machine-compliance", "confining": "--confining",
-                  "from_row": "--from-row", "seating_load": "--seating-load", "rate": "--rate",
-                  "circumference": "--circumference"}
+                  "from_row": "--from-row", "seating_load": "--seating-load", "rate": "--rate"}
 
 
 class LabParser(argparse.ArgumentParser):

@@ -72,19 +72,25 @@ CLOSURE_STIFFNESS_FRACTION = 0.98
 #: criterion needs a local tangent, so narrower than the shape window; at 400 noise-free
 #: samples it still holds 8 (the piecewise tests of tests/lab/test_features.py)
 CLOSURE_WINDOW = 0.02
-#: a threshold is hidden by noise within this many noise sds
+#: a threshold is hidden by noise within this many noise sds (normal noise passes 3 sds
+#: in 0.3 % of samples, so a departure beyond it is not noise)
 NOISE_MULTIPLE = 3.0
 #: sigma_cd: the parabola through eps_v is fitted within this band (stress / peak) of
-#: the largest eps_v
+#: the largest eps_v: wide enough to average a 1 Hz record's noise, narrow enough for a
+#: parabola near a reversal (measured in docs/lab-data.md)
 VOLUMETRIC_BAND = 0.15
 #: ... re-centred on the vertex this many times (a noisy largest sample is off-centre)
 VOLUMETRIC_ITERATIONS = 3
-#: sigma_cd is not determinable when its standard error exceeds this fraction of the peak
+#: sigma_cd is not determinable when its standard error exceeds this fraction of the
+#: peak: lab and model thresholds differ by 0.1-0.3 of the peak (issue #12), so 2 %
+#: resolves them; on the synthetic records no value passing it was more than 2.5 % off
 THRESHOLD_MAX_SE = 0.02
 #: sigma_ci is not determinable when the lateral departure is within NOISE_MULTIPLE sds
-#: of its maximum over a stress band wider than this fraction of the peak
+#: of its maximum over a stress band wider than this fraction of the peak: the maximum
+#: is then as much the noise's as the curve's (the issue's sigma_ci of 0.04-0.95)
 LSR_MAX_BAND = 0.1
-#: the post-peak modulus needs at least this many samples in its band
+#: the post-peak modulus needs at least this many samples in its band (a line through
+#: fewer, at 1 Hz, is two or three points of a sudden failure)
 POST_PEAK_MIN_SAMPLES = 5
 #: E_i: the local quadratic fit spans the samples below this fraction of the peak
 INITIAL_WINDOW = 0.05
