@@ -250,13 +250,38 @@ def test_bad_input_names_parameter_and_value(kwargs, parameter):
     assert parameter in str(info.value) and info.value.allowed in str(info.value)
 
 
-def test_seeds_common_packing_and_own_centre_seeds():
+def test_seeds_common_packing_with_a_centre_run_and_fresh_centre_seeds():
     design = assign_seeds(central_composite(FIVE, fraction="half", center_points=4,
                                             levels="axial"), base_seed=1000)
     non_centre = design.loc[design.point_type != "centre", "seed"]
     assert (non_centre == 1000).all()
-    assert list(design.loc[design.point_type == "centre", "seed"]) == [1001, 1002, 1003, 1004]
+    assert list(design.loc[design.point_type == "centre", "seed"]) == [1000, 1001, 1002, 1003]
     assert design["seed"].dtype == np.int64
+
+
+@pytest.mark.parametrize("blocks", [2, 3])
+def test_seeds_blocks_keep_the_factorial_core_and_each_axial_pair_on_one_packing(blocks):
+    design = assign_seeds(central_composite(FIVE, fraction="half", center_points=6,
+                                            levels="axial"), base_seed=10, blocks=blocks)
+    coded = design[[c for c in design.columns if c.startswith("coded.")]].to_numpy()
+    factorial = design.point_type == "factorial"
+    assert (design.loc[factorial, "seed"] == 10).all()
+    axial = design[design.point_type == "axial"]
+    axis = np.argmax(np.abs(coded[design.point_type == "axial"]), axis=1)
+    for i in range(len(FIVE)):
+        pair = axial["seed"].to_numpy()[axis == i]
+        assert len(set(pair)) == 1 and pair[0] == 11 + i % (blocks - 1)
+    centre = list(design.loc[design.point_type == "centre", "seed"])
+    # one centre run on every block packing, the rest each on a fresh seed
+    assert centre == list(range(10, 10 + blocks)) + list(range(10 + blocks, 16))
+
+
+@pytest.mark.parametrize("blocks, centre", [(0, 4), (7, 6), (4, 3), (2.0, 4)])
+def test_seeds_bad_blocks_named(blocks, centre):
+    design = central_composite(FIVE, fraction="half", center_points=centre, levels="axial")
+    with pytest.raises(InputError, match="blocks") as info:
+        assign_seeds(design, base_seed=1, blocks=blocks)
+    assert info.value.value == blocks
 
 
 def test_seeds_shared_when_centre_replicate_seeds_off():

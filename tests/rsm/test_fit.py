@@ -234,7 +234,8 @@ def test_diagnostics_columns_and_statistics_keys(quadratic_data):
         "n_runs", "n_terms", "residual_df", "residual_sd", "r_squared", "adj_r_squared",
         "press", "pred_r_squared", "lack_of_fit_f", "lack_of_fit_p", "lack_of_fit_df",
         "pure_error_df", "pure_error_sd", "normality_p", "max_abs_studentized_residual",
-        "max_cooks_distance",
+        "max_cooks_distance", "seed_sd", "within_seed_sd", "fresh_seed_sd", "fresh_seed_df",
+        "within_seed_df", "lack_of_fit_supported",
     }
     centre = (coded.to_numpy() == 0.0).all(axis=1)
     assert fit.statistics["pure_error_sd"] == pytest.approx(np.std(y[centre], ddof=1),

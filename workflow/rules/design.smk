@@ -57,6 +57,7 @@ rule design:
                 f"--levels={CAMPAIGN.design['levels']}",
                 f"--center-points={CAMPAIGN.design['center_points']}",
                 f"--base-seed={CAMPAIGN.design['base_seed']}",
+                f"--blocks={CAMPAIGN.design['blocks']}",
             ]
             + ([] if CAMPAIGN.design["centre_replicate_seeds"] else ["--shared-centre-seed"])
         ),

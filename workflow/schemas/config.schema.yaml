@@ -60,6 +60,7 @@ properties:
       levels: {enum: [factorial, axial], default: axial}
       center_points: {type: integer, minimum: 0, default: 6}
       base_seed: {type: integer, minimum: 0, default: 1}
+      blocks: {type: integer, minimum: 1, default: 1}
       centre_replicate_seeds: {type: boolean, default: true}
 
   fit:

@@ -1,8 +1,8 @@
 """The design table of a campaign and the seeds of its validation runs.
 
 The table is a CCD from :func:`bpmpipe.doe.central_composite` with packing seeds from
-:func:`bpmpipe.doe.assign_seeds` (common random numbers: every factorial and axial run
-shares ``base_seed``, centre replicate j uses ``base_seed + j``).  The Snakefile builds
+:func:`bpmpipe.doe.assign_seeds` (the factorial and axial runs on ``blocks`` packings,
+each with a centre run; the other centre runs on fresh seeds).  The Snakefile builds
 it in memory to know the runs of the DAG, and the ``design`` rule writes the same table
 to ``design.csv``: both call :func:`design_table`, which is deterministic.
 """
@@ -17,7 +17,7 @@ from bpmpipe.errors import FileInputError, InputError
 
 
 def design_table(factors, *, fraction, alpha, levels, center_points, base_seed,
-                 centre_replicate_seeds=True):
+                 centre_replicate_seeds=True, blocks=1):
     """Design table of a campaign.
 
     Parameters
@@ -32,7 +32,9 @@ def design_table(factors, *, fraction, alpha, levels, center_points, base_seed,
     base_seed : int
         Packing seed of the factorial and axial runs.
     centre_replicate_seeds : bool
-        Centre replicate j on seed ``base_seed + j`` (true) or on ``base_seed``.
+        Centre runs beyond the block seeds on fresh seeds (true) or all on ``base_seed``.
+    blocks : int
+        Packings carrying the factorial and axial runs (:func:`bpmpipe.doe.assign_seeds`).
 
     Returns
     -------
@@ -42,7 +44,7 @@ def design_table(factors, *, fraction, alpha, levels, center_points, base_seed,
     """
     table = central_composite(factors, fraction=fraction, alpha=alpha,
                               center_points=center_points, levels=levels)
-    return assign_seeds(table, base_seed, centre_replicate_seeds)
+    return assign_seeds(table, base_seed, centre_replicate_seeds, blocks)
 
 
 def factor_names(table):

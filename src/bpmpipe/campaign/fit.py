@@ -1,7 +1,8 @@
 """Response surfaces of a campaign: fit, tables, model files, figures, sensitivity.
 
 Each response of :data:`bpmpipe.campaign.layout.RESPONSES` is fitted with
-:func:`bpmpipe.rsm.fit_response_surface` to the runs that are done and have a finite
+:func:`bpmpipe.rsm.fit_response_surface`, the packing seed of each run as a random
+effect (:mod:`bpmpipe.rsm.packing`), to the runs that are done and have a finite
 value of it; failed runs and runs without the response are left out and listed in the
 fit summary.  The fit is deterministic, so the sensitivity stage refits from the same
 dataset with the same options instead of reading back a serialised fit.
@@ -92,14 +93,17 @@ def fit_campaign(dataset, *, transforms, eliminate=True, p_to_remove=0.05):
         Naming the response if it cannot be fitted (e.g. too few runs left).
     """
     levels = dataset_levels(dataset)
+    seed_of = dict(zip(dataset["run"].to_numpy().astype(str),
+                       dataset["seed"].to_numpy().astype(np.int64), strict=True))
     fits = {}
     for response in RESPONSES:
         coded, values, excluded = response_data(dataset, response)
+        seeds = np.array([seed_of[run] for run in coded.index], dtype=np.int64)
         try:
             fit = fit_response_surface(
                 coded, values, name=response, factor_ranges=levels,
                 transform=transforms.get(response, "none"), eliminate=eliminate,
-                p_to_remove=p_to_remove)
+                p_to_remove=p_to_remove, seeds=seeds)
         except InputError as error:
             raise InputError(f"fit of {response}: {error.parameter}", error.value,
                              f"{error.allowed} ({len(excluded)} runs left out: "

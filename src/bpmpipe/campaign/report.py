@@ -395,9 +395,12 @@ def _fit_quality(fit_summary, sensitivity):
         rows.append({"response": response, "runs": stats["n_runs"], "terms": stats["n_terms"],
                      "R²": _num(stats["r_squared"]), "adj. R²": _num(stats["adj_r_squared"]),
                      "pred. R²": _num(stats["pred_r_squared"]),
-                     "lack-of-fit p": _num(stats["lack_of_fit_p"]),
+                     **_scatter_columns(response, stats),
                      "left out": len(summary["excluded_runs"])})
     parts = ["<h2>Summary: fit quality</h2>", _table(pd.DataFrame(rows))]
+    if not all(s["statistics"].get("lack_of_fit_supported", True)
+               for s in fit_summary.values()):
+        parts.append(f"<p class='muted'>{_e(NO_LACK_OF_FIT)}</p>")
     statements = [entry["seed_paper"]["statement"] for entry in sensitivity.values()
                   if "seed_paper" in entry]
     if statements:
@@ -405,6 +408,27 @@ def _fit_quality(fit_summary, sensitivity):
         parts += [f"<li>{_e(text)}</li>" for text in statements]
         parts += ["</ul>"]
     return parts
+
+
+#: why the quality table shows no lack-of-fit p for a fit with packings
+NO_LACK_OF_FIT = (
+    "No lack-of-fit test: the design runs share packings, so its numerator would be "
+    "within-seed scatter and its pure-error denominator (the centre runs, each on its own "
+    "packing) seed-to-seed scatter; the test would compare two different variances and "
+    "could not detect a misfit.  The fit is judged by predicted R² (PRESS) and by the "
+    "validation runs on fresh packings.  The surfaces are fitted with the packing as a "
+    "random effect: seed sd is the packing-to-packing scatter, within-seed sd the scatter "
+    "of runs on one packing; every interval for a fresh seed uses both and the fit variance.")
+
+
+def _scatter_columns(response, stats):
+    """Lack-of-fit p (when the design supports it) or the seed variance components."""
+    if stats.get("lack_of_fit_supported", True):
+        return {"lack-of-fit p": _num(stats["lack_of_fit_p"])}
+    shown, scale = DISPLAY_UNITS.get(quantity(response), ("", 1.0))
+    suffix = f" [{shown}]" if shown else ""
+    return {f"seed sd{suffix}": _num(stats["seed_sd"] * scale),
+            f"within-seed sd{suffix}": _num(stats["within_seed_sd"] * scale)}
 
 
 def _design_section(design, dataset):
@@ -462,8 +486,9 @@ def _response_section(response, layout, fit_summary, sensitivity):
     statistics = fit_summary["statistics"]
     shown, scale = DISPLAY_UNITS.get(quantity(response), ("", 1.0))
     scaled = natural and bool(shown)  # a transformed response has no unit
-    in_units_of = {"residual_sd": (f" [{shown}]", scale), "pure_error_sd": (f" [{shown}]", scale),
-                   "press": (f" [{shown}²]", scale ** 2)} if scaled else {}
+    in_units_of = {name: (f" [{shown}]", scale) for name in (
+        "residual_sd", "pure_error_sd", "seed_sd", "within_seed_sd", "fresh_seed_sd")}
+    in_units_of = in_units_of | {"press": (f" [{shown}²]", scale ** 2)} if scaled else {}
     stats = pd.DataFrame({
         "statistic": [name + in_units_of[name][0] if name in in_units_of else name
                       for name in statistics],

@@ -77,8 +77,11 @@ def register(subparsers):
     p.add_argument("--center-points", type=int, default=6, metavar="N",
                    help="centre replicates (default 6)")
     p.add_argument("--base-seed", type=int, default=1, metavar="S",
-                   help="packing seed of the factorial and axial runs; centre replicate j "
-                        "uses S + j (default 1)")
+                   help="packing seed of the factorial core (default 1)")
+    p.add_argument("--blocks", type=int, default=1, metavar="B",
+                   help="packings carrying the factorial and axial runs, each with a centre "
+                        "run: factorial core on S, axial pairs spread over S+1..S+B-1; the "
+                        "other centre runs on fresh seeds (default 1)")
     p.add_argument("--shared-centre-seed", action="store_true",
                    help="put the centre replicates on the base seed too (no pure error)")
 
@@ -230,7 +233,8 @@ def cmd_design(args):
         raise InputError("--factor", [name for name, _ in args.factor], "each factor once")
     table = design_table(factors, fraction=args.fraction, alpha=args.alpha, levels=args.levels,
                          center_points=args.center_points, base_seed=args.base_seed,
-                         centre_replicate_seeds=not args.shared_centre_seed)
+                         centre_replicate_seeds=not args.shared_centre_seed,
+                         blocks=args.blocks)
     write_design(table, args.out)
     print(f"design: {len(table)} runs -> {args.out}", file=sys.stderr)
     return 0

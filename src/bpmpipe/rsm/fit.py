@@ -21,6 +21,7 @@ Quality figures (all on the transformed scale when a transform is used):
 * the lack-of-fit F-test against pure error from replicated settings (section 4.5).
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +33,7 @@ from bpmpipe.doe.coding import validate_factors
 from bpmpipe.errors import InputError
 from bpmpipe.rsm.anova import anova_table, lack_of_fit
 from bpmpipe.rsm.model import ResponseSurface
+from bpmpipe.rsm.packing import fit_with_packings
 from bpmpipe.rsm.terms import model_matrix, quadratic_terms, removable, term_label
 from bpmpipe.rsm.transform import check_positive, estimate_boxcox_lambda, make_transform
 
@@ -89,6 +91,7 @@ def fit_response_surface(
     transform="none",
     eliminate=True,
     p_to_remove=DEFAULT_P_TO_REMOVE,
+    seeds=None,
 ):
     """Fit a second-order response surface to one response.
 
@@ -112,6 +115,15 @@ def fit_response_surface(
         Run hierarchical backward elimination (default) or keep the full model.
     p_to_remove : float
         Elimination threshold in (0, 1).
+    seeds : array_like of int, optional
+        Packing seed of each run.  Given (and with more than one packing), the surface is
+        fitted by GLS with the packing as a random effect (:mod:`bpmpipe.rsm.packing`):
+        the coefficients, their covariance and the elimination's t-tests (on the
+        within-seed degrees of freedom) are those of that model, and the model's
+        ``residual_variance`` / ``residual_df`` are the fresh-seed variance
+        s_b**2 + s_w**2 and its Satterthwaite degrees of freedom (rounded down), so
+        :meth:`ResponseSurface.predict` gives the interval of one run on a fresh
+        packing.  The ANOVA table, R**2 and PRESS stay those of OLS.
 
     Returns
     -------
@@ -147,31 +159,41 @@ def fit_response_surface(
     transformation = make_transform(transform, lam)
     z = transformation.forward(y)
 
+    packings = _packings(seeds, len(y))
     eliminated = []
-    result = sm.OLS(z, full_matrix).fit()
+    result, packed = _fit(z, model_matrix(x, terms), packings)
     while eliminate:
         candidates = [j for j, term in enumerate(terms) if removable(term, terms)]
         if not candidates:
             break
-        worst = max(candidates, key=result.pvalues.__getitem__)
-        if result.pvalues[worst] <= p_to_remove:
+        pvalues = result.pvalues if packed is None else _packing_pvalues(packed)
+        worst = max(candidates, key=pvalues.__getitem__)
+        if pvalues[worst] <= p_to_remove:
             break
         eliminated.append(term_label(terms[worst], factors))
         terms = terms[:worst] + terms[worst + 1:]
-        result = sm.OLS(z, model_matrix(x, terms)).fit()
+        result, packed = _fit(z, model_matrix(x, terms), packings)
 
     labels = [term_label(term, factors) for term in terms]
     lof = lack_of_fit(result.ssr, len(terms), x, z)
     influence = result.get_influence()
-    statistics = _statistics(result, influence, z, lof)
+    statistics = _statistics(result, influence, z, lof) | _packing_statistics(packed)
+    coefficients = _coefficient_table(result, labels)
+    estimates, covariance = np.asarray(result.params), np.asarray(result.cov_params())
+    variance, df = float(result.scale), int(result.df_resid)
+    if packed is not None:
+        estimates, covariance = packed.coefficients[:, 0], packed.covariance[0]
+        variance = float(packed.fresh_variance[0])
+        df = max(1, int(math.floor(packed.fresh_df[0])))
+        coefficients = _packing_coefficient_table(packed, labels)
     model = ResponseSurface(
         response=name,
         factors=factors,
         terms=tuple(terms),
-        coefficients=np.asarray(result.params),
-        covariance=np.asarray(result.cov_params()),
-        residual_variance=float(result.scale),
-        residual_df=int(result.df_resid),
+        coefficients=estimates,
+        covariance=covariance,
+        residual_variance=variance,
+        residual_df=df,
         transform=transformation,
         factor_ranges=factor_ranges,
         statistics=statistics,
@@ -180,12 +202,65 @@ def fit_response_surface(
     return SurfaceFit(
         model=model,
         anova=anova_table(labels, model.coefficients, unscaled, z, result.ssr, lof),
-        coefficients=_coefficient_table(result, labels),
+        coefficients=coefficients,
         statistics=statistics,
         diagnostics=_diagnostics(result, influence, y, transformation, coded.index),
         eliminated=tuple(eliminated),
         coded=coded.copy(),
     )
+
+
+def _packings(seeds, n_runs):
+    """The seeds as an int array, or None when they do not make a packing model."""
+    if seeds is None:
+        return None
+    seeds = np.asarray(seeds)
+    if seeds.shape != (n_runs,) or not np.issubdtype(seeds.dtype, np.integer):
+        raise InputError("seeds", f"shape {seeds.shape}, dtype {seeds.dtype}",
+                         f"{n_runs} whole numbers, one packing seed per run")
+    return seeds if len(np.unique(seeds)) > 1 else None
+
+
+def _fit(z, matrix, packings):
+    """The OLS result and, with packings, the packing model's fit."""
+    result = sm.OLS(z, matrix).fit()
+    return result, (None if packings is None else fit_with_packings(matrix, z, packings))
+
+
+def _packing_pvalues(packed):
+    """Two-sided p-values of the GLS coefficients, t on the within-seed df."""
+    se = np.sqrt(np.diagonal(packed.covariance[0]))
+    t = packed.coefficients[:, 0] / se
+    return 2.0 * stats.t.sf(np.abs(t), packed.within_df)
+
+
+def _packing_coefficient_table(packed, labels):
+    """Estimates, standard errors, t and p of the GLS coefficients."""
+    se = np.sqrt(np.diagonal(packed.covariance[0]))
+    estimate = packed.coefficients[:, 0]
+    return pd.DataFrame({"estimate": estimate, "std_error": se, "t": estimate / se,
+                         "p": _packing_pvalues(packed)},
+                        index=pd.Index(labels, name="term"))
+
+
+def _packing_statistics(packed):
+    """Variance components of the packing model (NaN without one).
+
+    ``lack_of_fit_supported`` is false with packings: the lack-of-fit numerator is then
+    within-seed scatter and its pure-error denominator seed-to-seed scatter, so the test
+    compares two different variances and cannot detect a misfit (issue #13 simulated a
+    null median p of 0.87 on the default design).
+    """
+    if packed is None:
+        return {"seed_sd": math.nan, "within_seed_sd": math.nan, "fresh_seed_sd": math.nan,
+                "fresh_seed_df": math.nan, "within_seed_df": math.nan,
+                "lack_of_fit_supported": True}
+    return {"seed_sd": float(np.sqrt(packed.seed_variance[0])),
+            "within_seed_sd": float(np.sqrt(packed.within_variance[0])),
+            "fresh_seed_sd": float(np.sqrt(packed.fresh_variance[0])),
+            "fresh_seed_df": float(packed.fresh_df[0]),
+            "within_seed_df": int(packed.within_df),
+            "lack_of_fit_supported": False}
 
 
 def _checked_data(coded, response):
