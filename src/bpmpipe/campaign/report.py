@@ -335,7 +335,9 @@ def _answers(optimum, validation):
         for response, entry in validation["responses"].items():
             if entry["target"] is None:
                 continue
-            ok = entry["within_tolerance"]
+            # the goal is shown by the equivalence test where it could be made
+            ok = entry["within_tolerance"] if entry.get("equivalent") is None \
+                else entry["equivalent"]
             rows.append({
                 "property": response,
                 "target": fmt(response, entry["target"]),
@@ -344,12 +346,16 @@ def _answers(optimum, validation):
                 "error": _pct(entry["relative_error"]),
                 "goal (tolerance)": "-" if entry["tolerance"] is None
                                     else f"±{100 * entry['tolerance']:g}%",
-                "goal met": "yes" if ok else "NO" if ok is not None else "-",
+                "goal met": ("yes" if ok else "-" if ok is None else
+                             "NOT SHOWN" if entry.get("equivalent") is not None else "NO"),
+                "shown by": "equivalence test" if entry.get("equivalent") is not None
+                            else "point estimate",
             })
         met = [row["goal met"] for row in rows]
-        state = "good" if met and all(m != "NO" for m in met) else "bad"
+        state = "good" if met and all(m in ("yes", "-") for m in met) else "bad"
         verdict = ("every goal met" if state == "good" else
-                   f"{met.count('NO')} of {len(met)} goals missed")
+                   f"{len(met) - met.count('yes') - met.count('-')} of {len(met)} goals "
+                   "missed or not shown")
         parts += [f"<p class='{state}'>Validation on fresh packings: {verdict}.</p>",
                   _table(pd.DataFrame(rows))]
         others = [r for r, entry in validation["responses"].items() if entry["target"] is None]
@@ -376,8 +382,8 @@ def _answers(optimum, validation):
             if entry.get("mean_interval"):
                 row["interval of their mean"] = " .. ".join(
                     fmt(response, v) for v in entry["mean_interval"])
-            if entry.get("replicates_for_tolerance"):
-                row["seeds the tolerance needs"] = entry["replicates_for_tolerance"]
+            if entry.get("replicates_for_power"):
+                row["seeds the test's power needs"] = entry["replicates_for_power"]
         rows.append(row)
     parts += ["<p>The prediction of the response surfaces at the pick, with the scatter "
               "of one fresh packing; details under <a href='#validation'>Validation</a>.</p>",
@@ -561,6 +567,31 @@ def _calibration_section(optimum, layout):
     return parts
 
 
+#: how the validation table's acceptance is read
+EQUIVALENCE_NOTE = (
+    "Both intervals are for fresh packings: the surfaces carry the packing as a random "
+    "effect, so their scatter is seed-to-seed plus within-seed plus the fit's own. "
+    "Acceptance is an equivalence test (TOST): the mean of the validation seeds is "
+    "declared within the tolerance of the target when both one-sided t-tests reject at "
+    "5 %, with the campaign's fresh-seed variance pooled with the seeds' own (the 90 % "
+    "interval of the mean inside target ± tolerance).  'Not shown' means the seeds "
+    "cannot tell, not that the goal is missed; the seeds the test's power needs say how "
+    "many would.")
+
+
+def _equivalence_columns(response, entry):
+    """The TOST verdict of one response and the seeds its power needs."""
+    test = entry.get("equivalence")
+    if not test:
+        return {}
+    verdict = "shown" if test["equivalent"] else "not shown"
+    return {"equivalence (TOST)": f"{verdict} (p {test['p']:.2g}, {test['n']} seeds, "
+                                  f"df {test['df']:.3g})",
+            f"{100 * (1 - 2 * test['alpha']):g} % CI of the mean": " .. ".join(
+                fmt(response, v) for v in test["interval"]),
+            "seeds the test's power needs": entry.get("replicates_for_power") or "-"}
+
+
 def _validation_section(validation):
     parts = ["<h2>Validation</h2>"]
     if not validation.get("validated"):
@@ -584,18 +615,10 @@ def _validation_section(validation):
             row["mean in it"] = _yes_no(entry["mean_inside_mean_interval"])
         if entry.get("target_inside_observed_ci") is not None:
             row["target in the seeds' CI"] = _yes_no(entry["target_inside_observed_ci"])
-        if entry.get("replicates_for_tolerance"):
-            row["seeds the tolerance needs"] = entry["replicates_for_tolerance"]
+        row |= _equivalence_columns(response, entry)
         rows.append(row)
     parts.append(_table(pd.DataFrame(rows)))
-    parts.append("<p>The prediction interval is for one fresh seed from the surface's "
-                 "residuals; the interval of a mean of fresh seeds uses the scatter of the "
-                 "centre runs (each on its own packing), since the factorial and axial runs "
-                 "share one packing. <i>Seeds the tolerance needs</i>: how many fresh seeds "
-                 "make that scatter's share of the mean's 95 % interval fit within the "
-                 "tolerance; with fewer, a miss of the tolerance can be packing noise, and "
-                 "<i>target in the seeds' CI</i> says whether these seeds can tell the "
-                 "model's mean from the target at all.</p>")
+    parts.append(f"<p>{_e(EQUIVALENCE_NOTE)}</p>")
     if validation["failed_runs"]:
         parts += ["<p class='bad'>Failed validation runs:</p><ul>"]
         parts += [f"<li>seed {f['seed']} (exit {f['exit_code']}): {_e(f['reason'])}</li>"

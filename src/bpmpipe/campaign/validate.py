@@ -16,25 +16,26 @@
     Per seed, whether the observation lies in the prediction interval;
     ``mean_inside_interval`` the same for the mean.
 ``tolerance``, ``within_tolerance``
-    The acceptance bound on |relative_error| from the config, and whether it holds.
+    The bound on |relative_error| from the config, and whether the point estimate is
+    inside it (shown; the acceptance is ``equivalent``).
+``equivalence``, ``equivalent``
+    The acceptance: TOST of |mean - target| < tolerance x target
+    (:func:`bpmpipe.rsm.equivalence.tost`) with the fresh-seed variance of the surface
+    (s_0 on df_0, see :func:`fresh_seed_scatter`) pooled with the validation seeds', at
+    level ``alpha`` per side; ``equivalent`` is its verdict.
 ``mean_interval``, ``mean_inside_mean_interval``
     The prediction interval for the mean of as many fresh seeds as were observed, and
-    whether the observed mean lies in it: the fair check of the mean against the
-    surface.  The factorial and axial runs share one packing (common random numbers),
-    so the surface's residual variance holds little packing scatter; a fresh seed's
-    scatter is the pure error of the centre runs, each on its own seed (s_pe with
-    df_pe degrees of freedom):  y0 +/- t(df_pe) sqrt(s_pe^2 / n + x0' C x0), C the
-    coefficient covariance (Montgomery, Peck & Vining 2012, section 3.5, with the new
-    error's variance s_pe^2 / n).  None with a transformed surface or no replicates.
+    whether the observed mean lies in it: y0 +/- t(df_0) sqrt(s_0^2 / n + x0' C x0), C
+    the coefficient covariance (Montgomery, Peck & Vining 2012, section 3.5, with the
+    new error's variance s_0^2 / n).  None with a transformed surface.
 ``observed_sd``, ``observed_mean_ci``, ``target_inside_observed_ci``
     Sample standard deviation of the seeds, the t confidence interval of their mean
     (coverage ``level``, n - 1 degrees of freedom; needs two seeds), and whether the
     target lies in it: if it does, these seeds cannot tell the model's mean from the
     target, whatever ``within_tolerance`` says.
-``replicates_for_tolerance``
-    Fresh seeds a validation needs for t(df_pe) s_pe / sqrt(n) to be at most
-    ``tolerance`` x target, i.e. for the packing scatter of the mean alone to fit in
-    the tolerance at coverage ``level``: ceil((t s_pe / (tolerance target))^2).
+``replicates_for_power``
+    Fewest fresh seeds whose TOST declares equivalence with probability ``power`` when
+    the model's mean is on target (:func:`bpmpipe.rsm.equivalence.replicates_for_power`).
 
 Failed validation runs are listed under ``failed_runs`` with the reason.  When the
 targets were not reachable there are no validation runs; ``validated`` is false and
@@ -51,13 +52,15 @@ from bpmpipe.campaign.layout import RESPONSES
 from bpmpipe.campaign.optimize import read_optimum
 from bpmpipe.data.runfile import read_run, run_parameters
 from bpmpipe.errors import InputError
+from bpmpipe.rsm.equivalence import DEFAULT_ALPHA, DEFAULT_POWER, replicates_for_power, tost
 from bpmpipe.rsm.terms import model_matrix
 
 #: relative tolerance of the check that a validation run was made at the pick
 PARAMETER_RTOL = 1e-9
 
 
-def validation_summary(optimum_path, runs, tolerances, models=None):
+def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEFAULT_ALPHA,
+                       power=DEFAULT_POWER):
     """Compare the validation runs with the prediction at the optimum.
 
     Parameters
@@ -69,7 +72,12 @@ def validation_summary(optimum_path, runs, tolerances, models=None):
     tolerances : Mapping[str, float]
         Response name -> acceptance bound on |mean / target - 1|.
     models : Mapping[str, ResponseSurface], optional
-        The fitted surfaces, for the interval of the mean and the replicates needed.
+        The fitted surfaces, for the interval of the mean, the pooled seed variance of
+        the equivalence test and the seeds its power needs.
+    alpha : float
+        Level of each one-sided test of the TOST.
+    power : float
+        Power the number of seeds is sized for (``replicates_for_power``).
 
     Returns
     -------
@@ -116,7 +124,7 @@ def validation_summary(optimum_path, runs, tolerances, models=None):
         relative_error = None if mean is None or target is None else mean / target - 1.0
         responses[response] = {
             **_scatter_checks(models.get(response) if models else None, optimum, values,
-                              target, tolerance),
+                              target, tolerance, alpha, power),
             "target": target,
             "predicted": prediction["mean"],
             "interval": [low, high],
@@ -137,7 +145,24 @@ def validation_summary(optimum_path, runs, tolerances, models=None):
             "failed_runs": failed, "responses": responses}
 
 
-def _scatter_checks(surface, optimum, values, target, tolerance):
+def fresh_seed_scatter(surface):
+    """The fresh-seed sd of a surface and its degrees of freedom, or (None, 0).
+
+    From the packing model (seed-to-seed plus within-seed, :mod:`bpmpipe.rsm.packing`)
+    when the surface has one, else the pure error of the centre runs, each on its own
+    packing.  None for a transformed surface (its scatter is not in response units).
+    """
+    if surface is None or surface.transform.name != "none":
+        return None, 0.0
+    for sd_key, df_key in (("fresh_seed_sd", "fresh_seed_df"), ("pure_error_sd", "pure_error_df")):
+        sd, df = surface.statistics.get(sd_key), surface.statistics.get(df_key)
+        if sd is not None and df is not None and math.isfinite(sd) and math.isfinite(df) \
+                and df >= 1:
+            return float(sd), float(df)
+    return None, 0.0
+
+
+def _scatter_checks(surface, optimum, values, target, tolerance, alpha, power):
     """The checks that account for packing scatter (see the module docstring)."""
     level = optimum["level"]
     quantile = 0.5 + 0.5 * level
@@ -145,7 +170,7 @@ def _scatter_checks(surface, optimum, values, target, tolerance):
     n = len(observed)
     out = {"mean_interval": None, "mean_inside_mean_interval": None, "observed_sd": None,
            "observed_mean_ci": None, "target_inside_observed_ci": None,
-           "replicates_for_tolerance": None}
+           "replicates_for_power": None, "equivalence": None, "equivalent": None}
     if n >= 2:
         sd = float(observed.std(ddof=1))
         half = float(stats.t.ppf(quantile, n - 1)) * sd / math.sqrt(n)
@@ -153,11 +178,13 @@ def _scatter_checks(surface, optimum, values, target, tolerance):
         out |= {"observed_sd": sd, "observed_mean_ci": [mean - half, mean + half]}
         if target is not None:
             out["target_inside_observed_ci"] = bool(mean - half <= target <= mean + half)
-    if surface is None or surface.transform.name != "none":
-        return out
-    scatter = surface.statistics.get("pure_error_sd")
-    df = surface.statistics.get("pure_error_df", 0)
-    if scatter is None or not math.isfinite(scatter) or df < 1:
+    scatter, df = fresh_seed_scatter(surface)
+    if target is not None and tolerance and n >= 1 and (scatter is not None or n >= 2):
+        out["equivalence"] = tost(observed, target, tolerance * abs(target),
+                                  prior_variance=None if scatter is None else scatter**2,
+                                  prior_df=df, alpha=alpha)
+        out["equivalent"] = out["equivalence"]["equivalent"]
+    if scatter is None:
         return out
     t = float(stats.t.ppf(quantile, df))
     coded = np.array([[optimum["pick"]["coded"][name] for name in surface.factors]])
@@ -169,6 +196,6 @@ def _scatter_checks(surface, optimum, values, target, tolerance):
         out["mean_interval"] = [centre - half, centre + half]
         out["mean_inside_mean_interval"] = bool(abs(observed.mean() - centre) <= half)
     if target is not None and tolerance:
-        out["replicates_for_tolerance"] = max(
-            1, math.ceil((t * scatter / (tolerance * target)) ** 2))
+        out["replicates_for_power"] = replicates_for_power(
+            tolerance * abs(target), scatter, prior_df=df, power=power, alpha=alpha)
     return out

@@ -180,6 +180,10 @@ def register(subparsers):
     p.add_argument("--tolerance", action="append", type=_response_value(float), default=[],
                    metavar="RESPONSE=T",
                    help="acceptance bound on |mean / target - 1|, e.g. ucs=0.05")
+    p.add_argument("--alpha", type=float, default=0.05, metavar="A",
+                   help="level of each one-sided test of the equivalence test (default 0.05)")
+    p.add_argument("--power", type=float, default=0.8, metavar="P",
+                   help="power the number of validation seeds is sized for (default 0.8)")
 
     p = command("report", "write the self-contained HTML report (report.html)", cmd_report,
                 description="Write the report.  --inputs are exactly the files it reads "
@@ -343,14 +347,17 @@ def cmd_validate(args):
                          f"one run file per seed of --seeds ({len(args.seeds)} distinct)")
     runs = dict(zip(args.seeds, args.runs, strict=True))
     models = read_models(args.models)
-    summary = validation_summary(args.optimum, runs, dict(args.tolerance), models)
+    summary = validation_summary(args.optimum, runs, dict(args.tolerance), models,
+                                 alpha=args.alpha, power=args.power)
     write_text_atomic(args.out, json.dumps(summary, indent=2) + "\n")
     if not summary["validated"]:
         print(f"validate: not validated: {summary['reason']}", file=sys.stderr)
     for response, entry in summary["responses"].items():
         print(f"validate {response}: predicted {entry['predicted']:.4g}, mean "
               f"{entry['mean']}, relative error to target {entry['relative_error']}, "
-              f"within tolerance {entry['within_tolerance']}", file=sys.stderr)
+              f"within tolerance {entry['within_tolerance']}, equivalence (TOST) "
+              f"{entry['equivalent']}, seeds its power needs {entry['replicates_for_power']}",
+              file=sys.stderr)
     return 0
 
 

@@ -1,13 +1,14 @@
 """Factor settings that make the response surfaces hit lab targets.
 
-Objective: weighted least squares on relative errors,
+Objective: weighted least squares on the residuals scaled by the lab scatter,
 
-    f(x) = sum_r w_r * ((yhat_r(x) - T_r) / T_r)**2,
+    f(x) = sum_r w_r * ((yhat_r(x) - T_r) / s_r)**2,
 
-yhat_r the point prediction of response r (natural scale) at coded settings x and T_r
-its target (Myers, Montgomery & Anderson-Cook, *Response Surface Methodology*, 4th ed.,
-2016, chapter 6, multiple responses), minimised with L-BFGS-B from many starts: the
-design centre plus a seeded Latin hypercube (McKay, Beckman & Conover 1979,
+yhat_r the point prediction of response r (natural scale) at coded settings x, T_r its
+target and s_r its lab standard deviation (``target_sd``; |T_r| where none is given,
+i.e. the relative error) (Myers, Montgomery & Anderson-Cook, *Response Surface
+Methodology*, 4th ed., 2016, chapter 6, multiple responses), minimised with L-BFGS-B
+from many starts: the design centre plus a seeded Latin hypercube (McKay, Beckman & Conover 1979,
 Technometrics 21:239) filling the search box.
 
 Search box.  The default box is the factorial cube [-1, 1]**k, not the axial box
@@ -30,8 +31,15 @@ The choice is polished by SLSQP (Kraft 1988, DFVLR-FB 88-28): minimise the rule'
 criterion subject to yhat_r(x) = T_r and the box, started from the best family
 members; the polished point replaces the best member if it hits the targets.
 
-If no start gets every relative error within ``tolerance``, the targets are not
-reachable inside the box.  The result says so (``reachable=False``), gives the
+If no start gets every relative error within ``tolerance`` the pick is the least f (a
+compromise).  It is accepted (``reachable``) when it misses no target by more than that
+target's lab sd; otherwise the targets are in *conflict* and every target's residual is
+reported (``conflict``), never only the weighted sum.  Whatever the case, the solution
+set around the pick gives each factor's feasible range and says which factors the
+targets leave free (:mod:`bpmpipe.rsm.identify`).
+
+If the targets are neither hit nor within their lab sd, they are not reachable inside
+the box.  The result says so (``reachable=False``), gives the
 predictions at the best point found, and lists the factors to widen: those on a bound
 of the box at the best point where moving outwards would still lower f.
 """
@@ -47,6 +55,7 @@ from scipy.stats import qmc
 
 from bpmpipe.doe.coding import coded_column, to_natural
 from bpmpipe.errors import InputError
+from bpmpipe.rsm.identify import solution_set
 from bpmpipe.rsm.model import DEFAULT_LEVEL, as_surface
 
 #: default largest absolute relative error that counts as hitting a target
@@ -99,7 +108,23 @@ class CalibrationResult:
     Attributes
     ----------
     reachable : bool
-        True if the chosen settings hit every target within ``tolerance``.
+        True if the chosen settings hit every target within ``tolerance``, or (with a
+        lab sd for every target) miss none by more than its sd.
+    exact : bool
+        True if they hit every target within ``tolerance``.
+    conflict : list[dict]
+        Empty, or when some target is missed by more than its lab sd: one entry per
+        target (``response``, ``target``, ``predicted``, ``residual``, ``in_sd``,
+        ``relative_error``, ``conflicting``), so that no miss hides in the weighted sum.
+    feasible : pandas.DataFrame
+        Index ``factor``; ``coded_low``, ``coded_high`` (and ``low``, ``high`` natural,
+        when ranges are known), ``identified``: each factor's range over the solution
+        set (:mod:`bpmpipe.rsm.identify`).
+    extremes : list[dict]
+        The two members of the solution set at the ends of the least identified factor's
+        range: ``varied``, ``end``, ``coded``, ``natural``, ``predicted``.
+    target_sd : dict
+        The lab standard deviations given.
     rule : str
         The rule used to choose among the family.
     coded : dict[str, float]
@@ -125,6 +150,11 @@ class CalibrationResult:
     """
 
     reachable: bool
+    exact: bool
+    conflict: list
+    feasible: pd.DataFrame
+    extremes: list
+    target_sd: dict
     rule: str
     coded: dict
     natural: dict | None
@@ -139,8 +169,14 @@ class CalibrationResult:
     def to_dict(self):
         """JSON-serialisable summary (NaN targets written as None)."""
         predictions = self.predictions.astype(object).where(self.predictions.notna(), None)
+        feasible = self.feasible.reset_index().to_dict(orient="records")
         return {
             "reachable": self.reachable,
+            "exact": self.exact,
+            "conflict": self.conflict,
+            "feasible": feasible,
+            "extremes": self.extremes,
+            "target_sd": self.target_sd,
             "rule": self.rule,
             "coded": self.coded,
             "natural": self.natural,
@@ -159,6 +195,7 @@ def calibrate(
     targets,
     *,
     weights=None,
+    target_sd=None,
     coded_bound=DEFAULT_CODED_BOUND,
     rule=DEFAULT_RULE,
     n_starts=DEFAULT_STARTS,
@@ -176,8 +213,12 @@ def calibrate(
     targets : Mapping[str, float]
         Response name -> target value (natural units, non-zero).
     weights : Mapping[str, float], optional
-        Response name -> weight w_r > 0 of its squared relative error (default 1).
+        Response name -> weight w_r > 0 of its squared scaled residual (default 1).
         Weights matter only when the targets cannot all be hit.
+    target_sd : Mapping[str, float], optional
+        Response name -> lab standard deviation s_r > 0 of the target.  The residual of
+        a target with one is scaled by it, (yhat_r - T_r) / s_r; without, by |T_r| (the
+        relative error).  A target the pick misses by more than s_r is a conflict.
     coded_bound : float
         Half-width b of the search box [-b, b]**k (default 1: the factorial cube; see
         the module docstring).
@@ -200,15 +241,19 @@ def calibrate(
     factors = next(iter(surfaces.values())).factors
     ranges = _factor_ranges(surfaces)
     names, values, scale = _checked_targets(targets, weights, surfaces)
+    spread = _checked_spread(target_sd, names, values)
     _check_settings(coded_bound, n_starts, seed, tolerance, level)
     criterion, rule = _rule_criterion(rule, factors)
     targeted = [surfaces[name] for name in names]
 
+    def predict(x):
+        return np.array([s.mean(x)[0] for s in targeted])
+
     def relative_errors(x):
-        return np.array([s.mean(x)[0] for s in targeted]) / values - 1.0
+        return predict(x) / values - 1.0
 
     def objective(x):
-        return float(np.sum(scale * relative_errors(x) ** 2))
+        return float(np.sum(scale * ((predict(x) - values) / spread) ** 2))
 
     bounds = [(-coded_bound, coded_bound)] * len(factors)
     optima = [
@@ -227,10 +272,22 @@ def calibrate(
     else:
         family = []
         chosen = optima[int(np.argmin([objective(x) for x in optima]))]
-        widen = _bounds_to_widen(chosen, objective, coded_bound, factors, ranges)
+    conflict = _conflict(names, predict(chosen), values, target_sd)
+    reachable = bool(hits) or (target_sd is not None and not conflict
+                               and set(target_sd) >= set(names))
+    widen = () if reachable else _bounds_to_widen(chosen, objective, coded_bound, factors,
+                                                  ranges)
+    solutions = solution_set(predict, chosen, tolerance * np.abs(values), coded_bound,
+                             factors, starts=family[:POLISH_STARTS])
 
     return CalibrationResult(
-        reachable=bool(hits),
+        reachable=reachable,
+        exact=bool(hits),
+        conflict=conflict,
+        feasible=_feasible_table(solutions, factors, ranges),
+        extremes=[_member(x, factors, ranges, names, targeted, solutions.freest, end)
+                  for x, end in zip(solutions.extremes, ("low", "high"), strict=True)],
+        target_sd=dict(target_sd or {}),
         rule=rule,
         coded=dict(zip(factors, map(float, chosen), strict=True)),
         natural=None if ranges is None else _natural(chosen, factors, ranges),
@@ -244,6 +301,56 @@ def calibrate(
         tolerance=float(tolerance),
         level=float(level),
     )
+
+
+def _checked_spread(target_sd, names, values):
+    """Residual scale per target: its lab sd, else |target| (relative error)."""
+    target_sd = {} if target_sd is None else dict(target_sd)
+    for name, sd in target_sd.items():
+        if name not in names:
+            raise InputError(f"target_sd[{name!r}]", sd, "the sd of a targeted response: "
+                             + ", ".join(names))
+        if not (_is_number(sd) and sd > 0):
+            raise InputError(f"target_sd[{name!r}]", sd, "a finite number > 0")
+    return np.array([float(target_sd.get(name, abs(value)))
+                     for name, value in zip(names, values, strict=True)])
+
+
+def _conflict(names, predicted, values, target_sd):
+    """Every target's residual when one is missed by more than its lab sd, else []."""
+    if not target_sd:
+        return []
+    rows = []
+    for name, yhat, target in zip(names, predicted, values, strict=True):
+        sd = target_sd.get(name)
+        in_sd = None if sd is None else float((yhat - target) / sd)
+        rows.append({"response": name, "target": float(target), "predicted": float(yhat),
+                     "residual": float(yhat - target), "in_sd": in_sd,
+                     "relative_error": float(yhat / target - 1.0),
+                     "conflicting": bool(in_sd is not None and abs(in_sd) > 1.0)})
+    return rows if any(row["conflicting"] for row in rows) else []
+
+
+def _feasible_table(solutions, factors, ranges):
+    """Feasible range of each factor over the solution set, coded and natural."""
+    rows = []
+    for name in factors:
+        low, high = solutions.ranges[name]
+        row = {"factor": name, "coded_low": low, "coded_high": high}
+        if ranges is not None:
+            row |= {"low": float(to_natural(low, *ranges[name])),
+                    "high": float(to_natural(high, *ranges[name]))}
+        rows.append(row | {"identified": bool(solutions.identified[name])})
+    return pd.DataFrame(rows).set_index("factor")
+
+
+def _member(x, factors, ranges, names, targeted, varied, end):
+    """One extreme member of the solution set, JSON-ready."""
+    return {"varied": varied, "end": end,
+            "coded": dict(zip(factors, map(float, x), strict=True)),
+            "natural": None if ranges is None else _natural(x, factors, ranges),
+            "predicted": {n: float(s.mean(x[None, :])[0])
+                          for n, s in zip(names, targeted, strict=True)}}
 
 
 def _checked_models(models):
