@@ -31,19 +31,37 @@
 campaign: lac_du_bonnet
 
 # -------------------------------------------------------------------------------------
-# Lab targets: what the calibrated model must reproduce.
-# Lac du Bonnet granite (Martin 1993, as cited by Potyondy & Cundall 2004):
-#   UCS 200 +/- 22 MPa, E 69 +/- 5.8 GPa, nu 0.26 +/- 0.04.
-# `ucs` and `young` are required (> 0); `poisson` is an optional third target (it makes
-# the calibration less underdetermined, but a parallel-bond model often cannot reach
-# a lab Poisson's ratio, so it is off by default).
+# Lab data, split in two (one split, shared with the gap diagnosis; optimum.json records
+# it): `targets` are what the calibration fits; `diagnostic` is every other feature the
+# lab data hold, compared with the calibrated model by the gap diagnosis only.
+# Lac du Bonnet granite (Martin 1993, as cited by Potyondy & Cundall 2004;
+# config/lab/lac_du_bonnet.yaml): UCS 200 +/- 22 MPa, E 69 +/- 5.8 GPa, nu 0.26 +/- 0.04,
+# BTS 9.3 +/- 1.3 MPa, sigma_ci ~ 0.4 UCS.
+# `ucs` and `young` are required (> 0); `poisson` may be a third target (a parallel-
+# bond model often cannot reach a lab Poisson's ratio, so it is diagnostic here).
+# bts, friction_angle and ci_ratio are accepted by the calibration (tested on synthetic
+# surfaces) but a campaign's design runs are UCS tests, which do not measure them: give
+# them under `diagnostic` until the campaign runs Brazilian / triaxial tests per point.
 # -------------------------------------------------------------------------------------
 targets:
   ucs: 2.0e+8          # Pa
   young: 6.9e+10       # Pa
   # poisson: 0.26      # 1
 
-# Weight of each target's squared relative error in the objective (default 1 each).
+# Lab standard deviation of each target: the pick minimises the residuals scaled by it
+# (sum of ((predicted - target) / sd)^2), and a target missed by more than its sd is a
+# conflict, reported with every target's residual.  Without it: relative errors.
+target_sd:
+  ucs: 2.2e+7          # Pa
+  young: 5.8e+9        # Pa
+
+# Not fitted: compared by the gap diagnosis (SI units; ci_ratio = sigma_ci / UCS).
+diagnostic:
+  poisson: 0.26
+  bts: 9.3e+6
+  ci_ratio: 0.4
+
+# Weight of each target's squared scaled residual in the objective (default 1 each).
 # Weights only matter when the targets cannot all be hit at once.
 weights: {}
 
@@ -86,13 +104,20 @@ design:
   alpha: rotatable
   # Meaning of factors' low/high: `axial` (the +/-alpha extremes) or `factorial` (+/-1).
   levels: axial
-  # Centre points: replicates at the centre, each on its own packing seed; their scatter
-  # is the pure error of the lack-of-fit test (packing-to-packing variability).
-  # 6 recommended (5 degrees of freedom of pure error); at least 2 for a lack-of-fit test.
+  # Centre points: the first `blocks` sit one on each block packing (so each packing's
+  # offset is measured at the centre, not aliased with the square terms), the others
+  # each on a fresh seed: together they measure the seed-to-seed scatter.  6 recommended.
   center_points: 6
-  # Packing seed of every factorial and axial run (common random numbers: design points
-  # differ by their micro-parameters only).  Centre replicate j uses base_seed + j.
+  # Packing seed of the factorial core (common random numbers within a packing).
   base_seed: 1
+  # Packings carrying the factorial and axial runs: 1 = all on base_seed; B >= 2 = the
+  # axial pairs on base_seed + 1 .. base_seed + B - 1 (each pair on one packing).  The
+  # surfaces are fitted with the packing as a random effect whatever B.  1 is the
+  # default: in 4000 simulated campaigns with the measured scatter (tests/rsm/
+  # test_packing.py) both 1 and 2 cover 0.95, and the median fresh-seed interval of E
+  # was 2.76 GPa (half-width) with 1 block against 3.52 with 2 (UCS: 17.7 vs 16.5 MPa);
+  # docs/campaign.md.  Same run count either way.
+  blocks: 1
   centre_replicate_seeds: true
 
 # -------------------------------------------------------------------------------------
@@ -106,8 +131,10 @@ fit:
   p_to_remove: 0.05
 
 # -------------------------------------------------------------------------------------
-# Calibration: weighted least squares on the relative errors of the targets,
-# multi-start L-BFGS-B, never outside the search box (no extrapolation).
+# Calibration: weighted least squares on the residuals scaled by target_sd, multi-start
+# L-BFGS-B, never outside the search box (no extrapolation).  optimum.json gives each
+# factor's feasible range over the solution set and marks those the targets leave free
+# ("not identified by these targets"), and the family's two extremes.
 # -------------------------------------------------------------------------------------
 optimize:
   # With 5 factors and 2 targets the solutions form a family; this rule picks one:
@@ -125,17 +152,26 @@ optimize:
   level: 0.95          # coverage of the prediction intervals
 
 # -------------------------------------------------------------------------------------
-# Validation: fresh UCS tests at the calibrated parameters, on new packing seeds.
+# Validation: fresh UCS tests at the calibrated parameters, on new packing seeds, and
+# an equivalence test (TOST) of their mean against each target.
 # -------------------------------------------------------------------------------------
 validation:
-  # Number of fresh seeds.  A fresh packing scatters (UCS sd ~3 % at resolution 13.5,
-  # the pure error of the centre runs), so the mean of 3 seeds is known to about
-  # +/-4 % at 95 %.  validation.json says how many seeds a tolerance needs
-  # (`replicates_for_tolerance`) and whether the seeds can tell the model's mean from
-  # the target at all (`target_inside_observed_ci`).
-  replicates: 3
+  # Fresh seeds of the pick: a number, or `power`: the fewest whose TOST shows
+  # equivalence with probability `power` when the model is on target, from the fitted
+  # fresh-seed sd (seed-to-seed + within-seed); at most max_replicates (seeds reserved).
+  # With the scatter issue #13 measured (UCS 6.5 MPa, E 1.08 GPa) that is 5 seeds for
+  # UCS within 5 % and 3 for E within 3 %.
+  replicates: power
+  max_replicates: 8
+  power: 0.8
+  alpha: 0.05          # level of each one-sided test (the TOST has size alpha)
+  # Validate the two extremes of the solution family (the ends of the least identified
+  # factor's range) beside the pick, on its first seeds: shows how much the factors the
+  # targets leave free change what was not targeted.
+  extremes: true
+  extreme_replicates: 2
   first_seed: null     # null = one above the largest design seed
-  # Acceptance: |mean of the replicates / target - 1| below this, per response.
+  # Equivalence margin: |mean of the replicates / target - 1| below this, per response.
   tolerance: {ucs: 0.05, young: 0.03, poisson: 0.15}
 
 # -------------------------------------------------------------------------------------

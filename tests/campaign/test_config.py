@@ -29,7 +29,8 @@ def test_default_config_is_valid_and_filled(default_config):
                                       "bond.effective_modulus", "bond.friction_angle",
                                       "bond.stiffness_ratio"]
     assert len(campaign.design_table()) == 16 + 10 + 6
-    assert campaign.validation_seeds() == [8, 9, 10]
+    # seeds 1..6 carry the design (centre c01 on the common seed 1); 8 reserved after them
+    assert campaign.validation_seeds() == list(range(7, 15))
     # factors and the seed are set per run, never in the physics files
     assert not set(campaign.physics) & (set(campaign.factors) | {"specimen.seed"})
 
@@ -38,7 +39,9 @@ def test_defaults_are_filled_in(default_config):
     del default_config["design"], default_config["validation"]
     campaign = validate_config(default_config, SCHEMA)
     assert campaign.design["center_points"] == 6
-    assert campaign.validation["replicates"] == 3
+    assert campaign.validation["replicates"] == "power"
+    assert campaign.validation["power"] == 0.8 and campaign.validation["max_replicates"] == 8
+    assert campaign.design["blocks"] == 1
     assert campaign.validation["tolerance"]["ucs"] == 0.05
 
 

@@ -14,7 +14,6 @@ from scipy import stats
 from synthetic import campaign_config, write_synthetic_campaign, write_synthetic_run
 
 from bpmpipe.campaign.__main__ import main
-from bpmpipe.campaign.collect import read_dataset
 from bpmpipe.campaign.design import read_design
 from bpmpipe.campaign.layout import (
     FIT_FIGURES,
@@ -22,7 +21,12 @@ from bpmpipe.campaign.layout import (
     RESPONSES,
     SENSITIVITY_FIGURES,
 )
-from bpmpipe.campaign.optimize import validation_settings
+from bpmpipe.campaign.optimize import (
+    extreme_settings,
+    planned_extreme_runs,
+    planned_seeds,
+    validation_settings,
+)
 from bpmpipe.campaign.report import (
     DISPLAY_UNITS,
     fmt,
@@ -33,6 +37,7 @@ from bpmpipe.campaign.report import (
 )
 from bpmpipe.campaign.tracking import campaign_status, run_table
 from bpmpipe.rsm import read_model
+from bpmpipe.rsm.equivalence import replicates_for_power, tost
 from conftest import DEFAULT_CONFIG
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -54,15 +59,28 @@ def run_stages(layout, campaign, targets):
                  "--summary", layout.sensitivity_summary]) == 0
     assert main(["optimize", "--design", layout.design, "--models", *models,
                  "--out", layout.optimum, "--family", layout.family,
-                 *[f"--target={k}={v!r}" for k, v in targets.items()]]) == 0
+                 *[f"--target={k}={v!r}" for k, v in targets.items()],
+                 *[f"--target-sd={k}={v!r}" for k, v in campaign.target_sd.items()
+                   if k in targets],
+                 *[f"--diagnostic={k}={v!r}" for k, v in campaign.diagnostic.items()],
+                 "--validation-tolerance=ucs=0.05", "--validation-tolerance=young=0.03",
+                 f"--replicates={campaign.validation['replicates']}",
+                 "--extreme-replicates=2", "--validation-seeds",
+                 *map(str, campaign.validation_seeds())]) == 0
     settings = validation_settings(layout.optimum)
-    seeds = campaign.validation_seeds() if settings else []
+    seeds = planned_seeds(layout.optimum)
     rng = np.random.default_rng(11)
     for seed in seeds:
         write_synthetic_run(layout.validation_run(seed), campaign, settings, seed, rng)
+    extremes = planned_extreme_runs(layout.optimum)
+    for end, seed in extremes:
+        write_synthetic_run(layout.extreme_run(end, seed), campaign,
+                            extreme_settings(layout.optimum, end), seed, rng)
     assert main(["validate", "--optimum", layout.optimum, "--models", *models,
                  "--seeds", *map(str, seeds), "--runs",
-                 *[layout.validation_run(s) for s in seeds], "--out", layout.validation,
+                 *[layout.validation_run(s) for s in seeds],
+                 "--extreme-runs", *[layout.extreme_run(e, s) for e, s in extremes],
+                 "--out", layout.validation,
                  "--tolerance=ucs=0.05", "--tolerance=young=0.03"]) == 0
     assert main(["report", "--seeds", *map(str, seeds), "--inputs",
                  *report_input_files(layout, seeds), "--out", layout.report]) == 0
@@ -143,29 +161,50 @@ def test_validation_compares_fresh_runs_with_the_prediction(reached):
 
 
 def test_validation_weighs_the_mean_against_the_packing_scatter(reached):
-    """The interval of a mean of n fresh seeds and the seeds a tolerance needs come from
-    the centre runs' pure error, recomputed here from the dataset by hand."""
+    """The interval of a mean of n fresh seeds, the equivalence test and the seeds its
+    power needs come from the surface's fresh-seed variance, recomputed here by hand."""
     campaign, layout = reached
     validation = json.loads(Path(layout.validation).read_text())
     ucs = validation["responses"]["ucs"]
     statistics = json.loads(Path(layout.model("ucs")).read_text())["statistics"]
-    dataset = read_dataset(layout.dataset)
-    centre = dataset["ucs_pa"].to_numpy()[dataset["point_type"].to_numpy() == "centre"]
-    centre = centre[np.isfinite(centre)]
-    assert statistics["pure_error_sd"] == pytest.approx(np.std(centre, ddof=1), rel=1e-9)
-    t = stats.t.ppf(0.975, len(centre) - 1)
-    needed = math.ceil((t * statistics["pure_error_sd"] / (0.05 * ucs["target"])) ** 2)
-    assert ucs["replicates_for_tolerance"] == max(1, needed)
-    low, high = ucs["mean_interval"]
-    n = len(ucs["observed"])
-    # at least the packing scatter of a mean of n, centred on the prediction
-    assert (high - low) / 2 >= t * statistics["pure_error_sd"] / math.sqrt(n) * (1 - 1e-12)
-    assert (low + high) / 2 == pytest.approx(ucs["predicted"], rel=1e-9)
+    sd, df = statistics["fresh_seed_sd"], statistics["fresh_seed_df"]
+    assert sd == pytest.approx(math.hypot(statistics["seed_sd"],
+                                          statistics["within_seed_sd"]), rel=1e-12)
+    margin = 0.05 * ucs["target"]
+    assert ucs["replicates_for_power"] == replicates_for_power(margin, sd, prior_df=df)
     values = np.array(list(ucs["observed"].values()))
+    n = len(values)
+    test = tost(values, ucs["target"], margin, prior_variance=sd**2, prior_df=df)
+    for key in ("mean", "sd", "df", "p", "t_lower", "t_upper"):
+        assert ucs["equivalence"][key] == pytest.approx(test[key], rel=1e-12)
+    assert ucs["equivalence"]["interval"] == pytest.approx(test["interval"], rel=1e-12)
+    assert ucs["equivalent"] == test["equivalent"]
+    t = stats.t.ppf(0.975, df)
+    low, high = ucs["mean_interval"]
+    # at least the packing scatter of a mean of n, centred on the prediction
+    assert (high - low) / 2 >= t * sd / math.sqrt(n) * (1 - 1e-12)
+    assert (low + high) / 2 == pytest.approx(ucs["predicted"], rel=1e-9)
     half = stats.t.ppf(0.975, n - 1) * values.std(ddof=1) / math.sqrt(n)
     np.testing.assert_allclose(ucs["observed_mean_ci"], [values.mean() - half,
                                                          values.mean() + half], rtol=1e-12)
     assert ucs["target_inside_observed_ci"] == bool(abs(values.mean() - ucs["target"]) <= half)
+
+
+def test_optimum_records_the_split_the_ranges_and_the_plan(reached):
+    campaign, layout = reached
+    optimum = json.loads(Path(layout.optimum).read_text())
+    assert optimum["split"] == campaign.split()
+    feasible = {row["factor"]: row for row in optimum["feasible"]}
+    assert set(feasible) == set(campaign.factors)
+    # the synthetic truth has no friction-angle effect on UCS or E: free
+    assert feasible["bond.friction_angle"]["identified"] is False
+    plan = optimum["validation_plan"]
+    assert plan["seeds"] == campaign.validation_seeds()[:plan["replicates"]]
+    assert plan["extreme_seeds"] == plan["seeds"][:2]
+    validation = json.loads(Path(layout.validation).read_text())
+    assert set(validation["extremes"]) == {"low", "high"}
+    for entry in validation["extremes"].values():
+        assert set(entry["observed"]["ucs"]) == {str(s) for s in plan["extreme_seeds"]}
 
 
 def test_report_is_self_contained_and_names_the_failed_run(reached):
@@ -226,7 +265,7 @@ def test_report_units_helper():
 def test_runs_and_status_list_every_run(reached):
     campaign, layout = reached
     table = run_table(layout.root)
-    assert len(table) == len(campaign.design_table()) + len(campaign.validation_seeds())
+    assert len(table) == len(campaign.design_table()) + len(planned_seeds(layout.optimum))
     assert table.set_index("run").loc["a03", "status"] == "failed"
     status = campaign_status(layout.root)
     assert status["runs"]["design"]["failed"] == 1

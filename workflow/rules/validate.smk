@@ -1,6 +1,15 @@
-# Validation: fresh UCS tests at the pick on validation.replicates new seeds, compared
-# with the prediction and its interval (validation.json).  A validation run is an MPI job
-# like a design run (see simulate.smk: threads = ranks).
+# Validation: fresh UCS tests at the pick on the seeds of optimum.json's validation_plan
+# (as many as the equivalence test's power needs, from the seeds reserved by the config),
+# and at the two extremes of the solution family on the first of them; compared with the
+# prediction by a TOST (validation.json).  A validation run is an MPI job like a design
+# run (see simulate.smk: threads = ranks).
+
+
+from bpmpipe.campaign.optimize import extreme_settings, planned_extreme_runs, planned_seeds
+
+# The plan is read from optimum.json once the checkpoint has run (lambdas, not functions:
+# `snakemake --lint` wants a rule file without function definitions).
+PLANNED_SEEDS = lambda wildcards: planned_seeds(checkpoints.optimize.get().output.optimum)
 
 
 # lint: software is the bpmpipe environment (common.smk)
@@ -28,21 +37,57 @@ rule validation_run:
 
 
 # lint: software is the bpmpipe environment (common.smk)
+rule validation_extreme_run:
+    input:
+        optimum=L.optimum,
+        config=L.physics,
+        specimen=L.specimen("{seed}"),
+        warm=ancient(L.warmup),
+    output:
+        L.extreme_run("{end}", "{seed}"),
+    wildcard_constraints:
+        end="low|high",
+    params:
+        settings=lambda wildcards, input: quoted(
+            set_arguments(extreme_settings(input.optimum, wildcards.end))
+        ),
+    threads: RANKS
+    resources:
+        mpi=MPI_LAUNCHER,
+        tasks=RANKS,
+    log:
+        L.log("validation", "extreme_{end}_s{seed}"),
+    shell:
+        "python -m bpmpipe.campaign simulate --config {input.config}"
+        " --specimen {input.specimen} --seed {wildcards.seed} {params.settings}"
+        " --out {output} --ranks {resources.tasks} --mpi-launcher {resources.mpi}"
+        " --label extreme-{wildcards.end}-s{wildcards.seed} > {log} 2>&1"
+
+
+# lint: software is the bpmpipe environment (common.smk)
 rule validate:
     input:
         optimum=L.optimum,
         models=[L.model(response) for response in RESPONSES],
-        runs=validation_runs,
+        runs=lambda wildcards: [L.validation_run(seed) for seed in PLANNED_SEEDS(wildcards)],
+        extremes=lambda wildcards: [
+            L.extreme_run(end, seed)
+            for end, seed in planned_extreme_runs(checkpoints.optimize.get().output.optimum)
+        ],
     output:
         report(L.validation, caption="../report/validation.rst", category="Validation"),
     params:
-        seeds=lambda wildcards: quoted(planned_validation_seeds(wildcards)),
+        seeds=lambda wildcards: quoted(PLANNED_SEEDS(wildcards)),
         args=quoted(
             [f"--tolerance={r}={t!r}" for r, t in CAMPAIGN.validation["tolerance"].items()]
+            + [
+                f"--alpha={CAMPAIGN.validation['alpha']!r}",
+                f"--power={CAMPAIGN.validation['power']!r}",
+            ]
         ),
     log:
         L.log("validate"),
     shell:
         "python -m bpmpipe.campaign validate --optimum {input.optimum}"
         " --models {input.models} --seeds {params.seeds} --runs {input.runs}"
-        " --out {output} {params.args} > {log} 2>&1"
+        " --extreme-runs {input.extremes} --out {output} {params.args} > {log} 2>&1"

@@ -27,9 +27,15 @@ properties:
       young: {type: number, exclusiveMinimum: 0, description: "Young's modulus [Pa]"}
       poisson: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.5,
                 description: "Poisson's ratio (optional third target)"}
+      bts: {type: number, exclusiveMinimum: 0,
+            description: "Brazilian tensile strength [Pa] (needs a Brazilian test per design run)"}
+      friction_angle: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90,
+                       description: "friction angle of the triaxial envelope [deg] (needs triaxial runs)"}
+      ci_ratio: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1,
+                 description: "crack-initiation stress / UCS [1] (needs the UCS test's crack record)"}
 
-  weights:
-    description: weight of each target's squared relative error (matters only when not all can be hit)
+  target_sd:
+    description: lab standard deviation of each target; residuals are scaled by it, and a miss by more than it is a conflict (default none - relative errors)
     type: object
     additionalProperties: false
     default: {}
@@ -37,6 +43,28 @@ properties:
       ucs: {type: number, exclusiveMinimum: 0}
       young: {type: number, exclusiveMinimum: 0}
       poisson: {type: number, exclusiveMinimum: 0}
+      bts: {type: number, exclusiveMinimum: 0}
+      friction_angle: {type: number, exclusiveMinimum: 0}
+      ci_ratio: {type: number, exclusiveMinimum: 0}
+
+  diagnostic:
+    description: lab features the calibration does not fit (compared by the gap diagnosis only), SI units
+    type: object
+    default: {}
+    additionalProperties: {type: number}
+
+  weights:
+    description: weight of each target's squared scaled residual (matters only when not all can be hit)
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      ucs: {type: number, exclusiveMinimum: 0}
+      young: {type: number, exclusiveMinimum: 0}
+      poisson: {type: number, exclusiveMinimum: 0}
+      bts: {type: number, exclusiveMinimum: 0}
+      friction_angle: {type: number, exclusiveMinimum: 0}
+      ci_ratio: {type: number, exclusiveMinimum: 0}
 
   factors:
     description: the design factors, by dotted parameter name, with their range in natural units
@@ -96,7 +124,15 @@ properties:
     additionalProperties: false
     default: {}
     properties:
-      replicates: {type: integer, minimum: 1, default: 3}
+      replicates:
+        description: validation seeds of the pick, or `power` (the fewest whose equivalence test has `power`, at most max_replicates)
+        oneOf: [{type: integer, minimum: 1}, {const: power}]
+        default: power
+      max_replicates: {type: integer, minimum: 2, default: 8}
+      power: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.8}
+      alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.5, default: 0.05}
+      extremes: {type: boolean, default: true}
+      extreme_replicates: {type: integer, minimum: 1, default: 2}
       first_seed: {type: [integer, "null"], minimum: 0, default: null}
       tolerance:
         type: object

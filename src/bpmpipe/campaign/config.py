@@ -23,7 +23,7 @@ from pathlib import Path
 import jsonschema
 
 from bpmpipe.campaign.design import design_table, validation_seeds
-from bpmpipe.campaign.layout import PHYSICS_SECTIONS, SPECIMEN_SECTIONS
+from bpmpipe.campaign.layout import PHYSICS_SECTIONS, RESPONSES, SPECIMEN_SECTIONS
 from bpmpipe.data.yamlio import load_yaml
 from bpmpipe.errors import FileInputError, InputError
 from bpmpipe.params import SPECS, flatten, resolve
@@ -67,9 +67,14 @@ class Campaign:
         The whole configuration with defaults filled in (what ``config/campaign.yaml``
         records).
     targets : dict[str, float]
-        Response name (``ucs``, ``young``, ``poisson``) -> lab value, SI units.
+        What the calibration fits: response name (``ucs``, ``young``, ``poisson``) -> lab
+        value, SI units.
+    target_sd : dict[str, float]
+        Response name -> lab standard deviation of its target (may be empty).
+    diagnostic : dict[str, float]
+        Every other lab feature: not fitted, compared by the gap diagnosis only.
     weights : dict[str, float]
-        Response name -> weight of its squared relative error.
+        Response name -> weight of its squared scaled residual.
     factors : dict[str, tuple[float, float]]
         Factor name -> (low, high) in natural units, in design order.
     physics : dict[str, object]
@@ -82,6 +87,8 @@ class Campaign:
     name: str
     config: dict
     targets: dict
+    target_sd: dict
+    diagnostic: dict
     weights: dict
     factors: dict
     physics: dict
@@ -96,9 +103,19 @@ class Campaign:
         return design_table(self.factors, **self.design)
 
     def validation_seeds(self):
-        """Packing seeds of the validation runs (fresh: used by no design run)."""
-        return validation_seeds(self.design_table(), self.validation["replicates"],
+        """Packing seeds the validation runs may use (fresh: used by no design run).
+
+        With ``validation.replicates: power`` these are ``max_replicates`` seeds, of which
+        the optimize stage takes the first n, n chosen by the power of the equivalence
+        test (:func:`bpmpipe.campaign.optimize.validation_plan`).
+        """
+        return validation_seeds(self.design_table(), pool_size(self.validation),
                                 self.validation["first_seed"])
+
+    def split(self):
+        """The split of the lab features: what is fitted and what is diagnostic."""
+        return {"targets": dict(self.targets), "target_sd": dict(self.target_sd),
+                "diagnostic": dict(self.diagnostic)}
 
     def physics_sections(self, sections=PHYSICS_SECTIONS):
         """The physics parameters of ``sections`` as a nested mapping (a config file)."""
@@ -112,6 +129,12 @@ class Campaign:
     def specimen_sections(self):
         """The sections specimen genesis reads."""
         return self.physics_sections(SPECIMEN_SECTIONS)
+
+
+def pool_size(validation):
+    """Number of validation seeds to reserve: the replicates, or the power's upper limit."""
+    replicates = validation["replicates"]
+    return validation["max_replicates"] if replicates == "power" else int(replicates)
 
 
 def load_schema(path):
@@ -152,6 +175,8 @@ def validate_config(config, schema):
         name=filled["campaign"],
         config=filled,
         targets={name: float(value) for name, value in filled["targets"].items()},
+        target_sd={name: float(value) for name, value in filled["target_sd"].items()},
+        diagnostic={name: float(value) for name, value in filled["diagnostic"].items()},
         weights={name: float(value) for name, value in filled["weights"].items()},
         factors=factors,
         physics=physics,
@@ -200,10 +225,26 @@ def _semantic_checks(config):
     physics = {key: value for key, value in physics.items()
                if key not in config["factors"] and key != SEED_KEY}
 
-    for name in config["weights"]:
-        if name not in config["targets"]:
-            problems.append(f"weights.{name}: a weight for a response without a target; "
-                            "targets: " + ", ".join(config["targets"]))
+    for section in ("weights", "target_sd"):
+        for name in config[section]:
+            if name not in config["targets"]:
+                problems.append(f"{section}.{name}: for a response without a target; "
+                                "targets: " + ", ".join(config["targets"]))
+    for name, value in config["targets"].items():
+        if name not in RESPONSES:
+            problems.append(
+                f"targets.{name} = {value!r}: no virtual test of a campaign measures {name} "
+                "yet (each design run is a UCS test: " + ", ".join(RESPONSES) + "); give it "
+                "under diagnostic: so the gap diagnosis compares it")
+    for name in config["diagnostic"]:
+        if name in config["targets"]:
+            problems.append(f"diagnostic.{name}: also a target; a lab feature is fitted "
+                            "(targets) or diagnostic, not both")
+    validation = config["validation"]
+    if validation["replicates"] == "power" and validation["extremes"] and \
+            validation["extreme_replicates"] > validation["max_replicates"]:
+        problems.append(f"validation.extreme_replicates = {validation['extreme_replicates']}: "
+                        f"at most validation.max_replicates = {validation['max_replicates']}")
 
     if len(factors) == len(config["factors"]):
         problems += _design_checks(config, factors)
@@ -234,7 +275,7 @@ def _design_checks(config, factors):
                         "min-<factor> or max-<factor> with <factor> one of "
                         + ", ".join(factors))
     try:
-        validation_seeds(table, config["validation"]["replicates"],
+        validation_seeds(table, pool_size(config["validation"]),
                          config["validation"]["first_seed"])
     except InputError as error:
         problems.append(f"validation.first_seed = {error.value!r}: {error.allowed}")

@@ -18,6 +18,7 @@ from :class:`CampaignLayout`, so a file is named in one place only::
         sensitivity/               Pareto, effect and contour plots; factor importance
         optimum.json, family.csv   the calibrated parameters and the family of solutions
         validation/s<seed>.nc      validation runs at the optimum, on fresh seeds
+        validation/extreme_<end>_s<seed>.nc  runs at the family's two extremes (low, high)
         validation.json            observed vs predicted at the optimum
         report.html                the self-contained report
         logs/                      one log per job
@@ -189,6 +190,10 @@ class CampaignLayout:
 
     def validation_run(self, seed):
         return self._path("validation", f"s{seed}.nc")
+
+    def extreme_run(self, end, seed):
+        """Validation run of the family's extreme member ``end`` (low/high) on a seed."""
+        return self._path("validation", f"extreme_{end}_s{seed}.nc")
 
     def validation_failure(self, seed):
         return failure_record(self.validation_run(seed))

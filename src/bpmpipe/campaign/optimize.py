@@ -18,17 +18,22 @@ from bpmpipe.campaign.layout import RESPONSES
 from bpmpipe.data.atomic import atomic_path, write_text_atomic
 from bpmpipe.errors import FileInputError, InputError
 from bpmpipe.rsm import calibrate, read_model
+from bpmpipe.rsm.equivalence import DEFAULT_ALPHA, DEFAULT_POWER, replicates_for_power
+from bpmpipe.rsm.packing import fresh_seed_scatter
 
 #: the search boxes: coded half-width 1 (factorial cube) or alpha (axial extremes)
 SEARCH_BOXES = ("factorial", "axial")
+
+#: fewest validation seeds of a powered plan: the seeds' own variance needs two
+MIN_POWERED_REPLICATES = 2
 
 #: units of the responses, for messages
 RESPONSE_UNITS = {"ucs": ("MPa", 1e-6), "young": ("GPa", 1e-9), "poisson": ("", 1.0)}
 
 
-def optimize_campaign(model_paths, design_path, *, targets, weights=None,
-                      rule="closest-to-centre", search="factorial", tolerance=1e-3, starts=32,
-                      seed=0, level=0.95):
+def optimize_campaign(model_paths, design_path, *, targets, weights=None, target_sd=None,
+                      diagnostic=None, rule="closest-to-centre", search="factorial",
+                      tolerance=1e-3, starts=32, seed=0, level=0.95, plan=None):
     """Calibrate: factor settings whose predicted responses hit the targets.
 
     Parameters
@@ -40,9 +45,14 @@ def optimize_campaign(model_paths, design_path, *, targets, weights=None,
         ``design.csv`` (its axial distance is the bound of the ``axial`` search box).
     targets : Mapping[str, float]
         Response name -> lab value (SI units).
-    weights : Mapping[str, float], optional
+    weights, target_sd : Mapping[str, float], optional
     rule, tolerance, starts, seed, level
         See :func:`bpmpipe.rsm.calibrate`.
+    diagnostic : Mapping[str, float], optional
+        The lab features not fitted (recorded in the split, for the gap diagnosis).
+    plan : Mapping, optional
+        Settings of :func:`validation_plan` (``tolerances``, ``replicates``, ``seeds``,
+        ``power``, ``alpha``, ``extremes``, ``extreme_replicates``); none: no plan.
     search : {"factorial", "axial"}
         Search box: coded -1..+1, or -alpha..+alpha of the design.
 
@@ -58,9 +68,91 @@ def optimize_campaign(model_paths, design_path, *, targets, weights=None,
     """
     models = read_models(model_paths)
     coded_bound = 1.0 if search == "factorial" else axial_distance_of(read_design(design_path))
-    result = calibrate(models, targets, weights=weights, coded_bound=coded_bound, rule=rule,
-                       n_starts=starts, seed=seed, tolerance=tolerance, level=level)
-    return optimum_record(result, targets=targets, weights=weights or {}, search=search)
+    result = calibrate(models, targets, weights=weights, target_sd=target_sd,
+                       coded_bound=coded_bound, rule=rule, n_starts=starts, seed=seed,
+                       tolerance=tolerance, level=level)
+    record = optimum_record(result, targets=targets, weights=weights or {}, search=search)
+    record["split"] = {"targets": dict(targets), "target_sd": dict(target_sd or {}),
+                       "diagnostic": dict(diagnostic or {})}
+    if plan is not None:
+        record["validation_plan"] = validation_plan(models, record, **plan)
+    return _finite(record)
+
+
+def validation_plan(models, record, *, tolerances, replicates, seeds, power=DEFAULT_POWER,
+                    alpha=DEFAULT_ALPHA, extremes=True, extreme_replicates=2):
+    """How many fresh seeds validate the pick, which, and those of the two extremes.
+
+    Parameters
+    ----------
+    models : Mapping[str, ResponseSurface]
+    record : dict
+        The optimum record (its targets, reachability and extremes).
+    tolerances : Mapping[str, float]
+        Response -> acceptance bound on |mean / target - 1| (the TOST margin / target).
+    replicates : int or "power"
+        Fixed number of seeds, or the fewest whose TOST reaches ``power`` for every
+        target, by :func:`bpmpipe.rsm.equivalence.replicates_for_power` with the
+        surface's fresh-seed sd (at least 2, at most ``len(seeds)``).
+    seeds : Sequence[int]
+        The fresh seeds reserved (:meth:`Campaign.validation_seeds`).
+    power, alpha : float
+    extremes : bool
+        Validate the two extremes of the solution family too.
+    extreme_replicates : int
+        Seeds of each extreme: the first seeds of the pick's (paired comparison).
+
+    Returns
+    -------
+    dict
+        ``replicates``, ``seeds``, ``needed`` (response -> seeds its TOST needs, None
+        when it cannot be computed or exceeds the limit), ``capped`` (the need exceeds
+        the seeds reserved), ``power``, ``alpha``, ``extreme_seeds``.
+    """
+    needed = {}
+    for response, target in record["targets"].items():
+        tolerance = tolerances.get(response)
+        sd, df = fresh_seed_scatter(models.get(response))
+        needed[response] = (None if sd is None or not tolerance or sd <= 0 else
+                            replicates_for_power(tolerance * abs(target), sd, prior_df=df,
+                                                 power=power, alpha=alpha))
+    seeds = list(seeds)
+    if replicates == "power":
+        wanted = [n if n is not None else len(seeds) for n in needed.values()]
+        n = min(len(seeds), max([MIN_POWERED_REPLICATES, *wanted]))
+    else:
+        n = min(len(seeds), int(replicates))
+    capped = any(value is None or value > n for value in needed.values())
+    chosen = seeds[:n] if record["reachable"] else []
+    extreme_seeds = chosen[:extreme_replicates] if extremes and record.get("extremes") else []
+    return {"replicates": len(chosen), "seeds": chosen, "needed": needed, "capped": capped,
+            "power": power, "alpha": alpha, "extreme_seeds": extreme_seeds}
+
+
+def planned_seeds(path):
+    """Validation seeds of the pick from ``optimum.json`` (none when not reachable)."""
+    record = read_optimum(path)
+    if not record["reachable"]:
+        return []
+    return list(record.get("validation_plan", {}).get("seeds", []))
+
+
+def planned_extreme_runs(path):
+    """(end, seed) of every validation run of the two extremes, from ``optimum.json``."""
+    record = read_optimum(path)
+    seeds = record.get("validation_plan", {}).get("extreme_seeds", []) \
+        if record["reachable"] else []
+    return [(member["end"], int(seed)) for member in record.get("extremes", [])
+            for seed in seeds]
+
+
+def extreme_settings(path, end):
+    """Factor settings of the extreme member ``end`` (``low`` or ``high``)."""
+    record = read_optimum(path)
+    for member in record.get("extremes", []):
+        if member["end"] == end:
+            return {name: float(value) for name, value in member["natural"].items()}
+    raise FileInputError("optimum", path, f"no extreme member {end!r}")
 
 
 def read_models(model_paths):
@@ -94,6 +186,11 @@ def optimum_record(result, *, targets, weights, search):
              summary["widen"]]
     record = {
         "reachable": summary["reachable"],
+        "exact": summary["exact"],
+        "conflict": summary["conflict"],
+        "feasible": summary["feasible"],
+        "extremes": summary["extremes"],
+        "target_sd": summary["target_sd"],
         "message": _message(result, targets, search),
         "rule": summary["rule"],
         "search": search,

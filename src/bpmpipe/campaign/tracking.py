@@ -21,9 +21,10 @@ from pathlib import Path
 import pandas as pd
 
 from bpmpipe.campaign.collect import STATUS_DONE
+from bpmpipe.campaign.config import pool_size
 from bpmpipe.campaign.design import factor_names, read_design, validation_seeds
 from bpmpipe.campaign.layout import CampaignLayout
-from bpmpipe.campaign.optimize import validation_settings
+from bpmpipe.campaign.optimize import planned_seeds, validation_settings
 from bpmpipe.campaign.simulate import read_error
 from bpmpipe.data.runfile import read_run
 from bpmpipe.data.yamlio import load_yaml
@@ -115,20 +116,21 @@ def runs_frame(design, design_outcomes, seeds, pick, validation_outcomes):
 def validation_plan(layout, design):
     """Seeds and factor settings of the validation runs.
 
-    Before the optimum exists: the seeds of the campaign record (``[]`` without one) and no
-    settings yet.  After it: the same seeds at the pick, or none if the targets were not
-    reachable (then the campaign makes no validation run).
+    Before the optimum exists: the seeds the campaign record reserves (``[]`` without
+    one) and no settings yet.  After it: the seeds of its validation plan at the pick (the
+    first n reserved, n by the equivalence test's power), or none if the targets were
+    not reachable (then the campaign makes no validation run).
     """
     try:
         record = load_yaml(Path(layout.record))
     except FileNotFoundError:
         return [], {}
     validation = record["validation"]
-    seeds = validation_seeds(design, validation["replicates"], validation["first_seed"])
+    seeds = validation_seeds(design, pool_size(validation), validation["first_seed"])
     if not Path(layout.optimum).exists():
         return seeds, {}
     settings = validation_settings(layout.optimum)
-    return (seeds if settings else []), settings
+    return (planned_seeds(layout.optimum) if settings else []), settings
 
 
 def _outcome(run_path, failure_path):

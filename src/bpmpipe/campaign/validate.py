@@ -21,8 +21,8 @@
 ``equivalence``, ``equivalent``
     The acceptance: TOST of |mean - target| < tolerance x target
     (:func:`bpmpipe.rsm.equivalence.tost`) with the fresh-seed variance of the surface
-    (s_0 on df_0, see :func:`fresh_seed_scatter`) pooled with the validation seeds', at
-    level ``alpha`` per side; ``equivalent`` is its verdict.
+    (s_0 on df_0, :func:`bpmpipe.rsm.packing.fresh_seed_scatter`) pooled with the
+    validation seeds', at level ``alpha`` per side; ``equivalent`` is its verdict.
 ``mean_interval``, ``mean_inside_mean_interval``
     The prediction interval for the mean of as many fresh seeds as were observed, and
     whether the observed mean lies in it: y0 +/- t(df_0) sqrt(s_0^2 / n + x0' C x0), C
@@ -49,10 +49,11 @@ from scipy import stats
 
 from bpmpipe.campaign.collect import STATUS_DONE
 from bpmpipe.campaign.layout import RESPONSES
-from bpmpipe.campaign.optimize import read_optimum
+from bpmpipe.campaign.optimize import planned_extreme_runs, read_optimum
 from bpmpipe.data.runfile import read_run, run_parameters
 from bpmpipe.errors import InputError
 from bpmpipe.rsm.equivalence import DEFAULT_ALPHA, DEFAULT_POWER, replicates_for_power, tost
+from bpmpipe.rsm.packing import fresh_seed_scatter
 from bpmpipe.rsm.terms import model_matrix
 
 #: relative tolerance of the check that a validation run was made at the pick
@@ -60,7 +61,7 @@ PARAMETER_RTOL = 1e-9
 
 
 def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEFAULT_ALPHA,
-                       power=DEFAULT_POWER):
+                       power=DEFAULT_POWER, extreme_runs=()):
     """Compare the validation runs with the prediction at the optimum.
 
     Parameters
@@ -78,6 +79,9 @@ def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEF
         Level of each one-sided test of the TOST.
     power : float
         Power the number of seeds is sized for (``replicates_for_power``).
+    extreme_runs : Sequence[str]
+        Run files of the family's two extremes, in the order of
+        :func:`bpmpipe.campaign.optimize.planned_extreme_runs`.
 
     Returns
     -------
@@ -142,24 +146,50 @@ def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEF
                                  else bool(abs(relative_error) <= tolerance)),
         }
     return {"validated": True, "pick": optimum["pick"], "seeds": sorted(int(s) for s in runs),
-            "failed_runs": failed, "responses": responses}
+            "failed_runs": failed, "responses": responses,
+            "plan": optimum.get("validation_plan"),
+            "extremes": _extremes(optimum_path, optimum, extreme_runs, observed)}
 
 
-def fresh_seed_scatter(surface):
-    """The fresh-seed sd of a surface and its degrees of freedom, or (None, 0).
+def _extremes(optimum_path, optimum, extreme_runs, pick_observed):
+    """Observed responses of the family's two extremes beside the pick's, seed by seed.
 
-    From the packing model (seed-to-seed plus within-seed, :mod:`bpmpipe.rsm.packing`)
-    when the surface has one, else the pure error of the centre runs, each on its own
-    packing.  None for a transformed surface (its scatter is not in response units).
+    ``difference_to_pick`` is the mean over the shared seeds of (extreme - pick): paired
+    on the packing, so the packing scatter cancels and what is left is what the free
+    factors change.
     """
-    if surface is None or surface.transform.name != "none":
-        return None, 0.0
-    for sd_key, df_key in (("fresh_seed_sd", "fresh_seed_df"), ("pure_error_sd", "pure_error_df")):
-        sd, df = surface.statistics.get(sd_key), surface.statistics.get(df_key)
-        if sd is not None and df is not None and math.isfinite(sd) and math.isfinite(df) \
-                and df >= 1:
-            return float(sd), float(df)
-    return None, 0.0
+    planned = planned_extreme_runs(optimum_path)
+    if len(planned) != len(extreme_runs):
+        raise InputError("extreme runs", list(extreme_runs),
+                         f"{len(planned)} files, one per (end, seed) of the plan: {planned}")
+    members = {member["end"]: member for member in optimum.get("extremes", [])}
+    out = {end: {"varied": member["varied"], "natural": member["natural"],
+                 "predicted": member["predicted"],
+                 "observed": {response: {} for response in RESPONSES}}
+           for end, member in members.items() if any(e == end for e, _ in planned)}
+    for (end, seed), path in zip(planned, extreme_runs, strict=True):
+        ds = read_run(path)
+        params = run_parameters(ds)
+        for name, value in members[end]["natural"].items():
+            if not math.isclose(float(params[name]), float(value), rel_tol=PARAMETER_RTOL):
+                raise InputError(f"extreme run {end} on seed {seed}", path,
+                                 f"a run at that member; it has {name} = {params[name]!r}, "
+                                 f"the member {value!r} (a stale file: delete it and rerun)")
+        if ds.attrs.get("status", STATUS_DONE) != STATUS_DONE:
+            continue
+        for response, variable in RESPONSES.items():
+            value = float(ds[variable]) if variable in ds else math.nan
+            if math.isfinite(value):
+                out[end]["observed"][response][str(seed)] = value
+    for entry in out.values():
+        entry["mean"], entry["difference_to_pick"] = {}, {}
+        for response, values in entry["observed"].items():
+            entry["mean"][response] = float(np.mean(list(values.values()))) if values else None
+            shared = [int(s) for s in values if int(s) in pick_observed[response]]
+            entry["difference_to_pick"][response] = (
+                float(np.mean([values[str(s)] - pick_observed[response][s] for s in shared]))
+                if shared else None)
+    return out
 
 
 def _scatter_checks(surface, optimum, values, target, tolerance, alpha, power):

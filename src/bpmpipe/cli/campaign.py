@@ -152,6 +152,29 @@ def register(subparsers):
                    help="lab target: ucs=<Pa>, young=<Pa>, poisson=<1>; repeatable")
     p.add_argument("--weight", action="append", type=_response_value(float), default=[],
                    metavar="RESPONSE=W", help="weight of a target (default 1)")
+    p.add_argument("--target-sd", action="append", type=_response_value(float), default=[],
+                   metavar="RESPONSE=SD",
+                   help="lab sd of a target: its residual is scaled by it, a miss by more is "
+                        "a conflict (default: relative errors, no conflict test)")
+    p.add_argument("--diagnostic", action="append", type=_set_pair, default=[],
+                   metavar="FEATURE=VALUE",
+                   help="a lab feature not fitted, recorded in the split for the gap "
+                        "diagnosis; repeatable")
+    p.add_argument("--validation-tolerance", action="append", type=_response_value(float),
+                   default=[], metavar="RESPONSE=T",
+                   help="equivalence margin / target of the validation, e.g. ucs=0.05")
+    p.add_argument("--replicates", default=None, metavar="N|power",
+                   help="validation seeds of the pick: a number, or `power` (the fewest "
+                        "whose equivalence test has --power); none: no validation plan")
+    p.add_argument("--validation-seeds", nargs="*", type=int, default=[], metavar="S",
+                   help="the fresh seeds reserved for validation, in order")
+    p.add_argument("--power", type=float, default=0.8, metavar="P",
+                   help="power the validation is sized for (default 0.8)")
+    p.add_argument("--alpha", type=float, default=0.05, metavar="A",
+                   help="level of each one-sided test of the equivalence test (default 0.05)")
+    p.add_argument("--extreme-replicates", type=int, default=0, metavar="N",
+                   help="validation seeds of each of the family's two extremes (default 0: "
+                        "not validated)")
     p.add_argument("--rule", default="closest-to-centre",
                    help="choice among the family: closest-to-centre, min-<factor>, "
                         "max-<factor> (default closest-to-centre)")
@@ -176,6 +199,9 @@ def register(subparsers):
                         "reachable)")
     p.add_argument("--runs", nargs="*", default=[], metavar="FILE",
                    help="the validation run of each seed of --seeds, in the same order")
+    p.add_argument("--extreme-runs", nargs="*", default=[], metavar="FILE",
+                   help="the validation runs of the family's two extremes, in the order of "
+                        "the plan in optimum.json (low then high, each over its seeds)")
     p.add_argument("--out", required=True, metavar="FILE", help="validation.json to write")
     p.add_argument("--tolerance", action="append", type=_response_value(float), default=[],
                    metavar="RESPONSE=T",
@@ -328,10 +354,20 @@ def cmd_optimize(args):
     """Write ``optimum.json`` and ``family.csv``."""
     from bpmpipe.campaign.optimize import optimize_campaign, write_optimum
 
+    plan = None
+    if args.replicates is not None:
+        replicates = args.replicates if args.replicates == "power" else _whole(
+            "--replicates", args.replicates)
+        plan = {"tolerances": dict(args.validation_tolerance), "replicates": replicates,
+                "seeds": args.validation_seeds, "power": args.power, "alpha": args.alpha,
+                "extremes": args.extreme_replicates > 0,
+                "extreme_replicates": args.extreme_replicates}
     record = optimize_campaign(args.models, args.design, targets=dict(args.target),
-                               weights=dict(args.weight), rule=args.rule, search=args.search,
+                               weights=dict(args.weight), target_sd=dict(args.target_sd),
+                               diagnostic={k: float(v) for k, v in args.diagnostic},
+                               rule=args.rule, search=args.search,
                                tolerance=args.tolerance, starts=args.starts, seed=args.seed,
-                               level=args.level)
+                               level=args.level, plan=plan)
     write_optimum(record, args.family, args.out)
     print(f"optimize: {record['message']}", file=sys.stderr)
     return 0
@@ -348,7 +384,8 @@ def cmd_validate(args):
     runs = dict(zip(args.seeds, args.runs, strict=True))
     models = read_models(args.models)
     summary = validation_summary(args.optimum, runs, dict(args.tolerance), models,
-                                 alpha=args.alpha, power=args.power)
+                                 alpha=args.alpha, power=args.power,
+                                 extreme_runs=args.extreme_runs)
     write_text_atomic(args.out, json.dumps(summary, indent=2) + "\n")
     if not summary["validated"]:
         print(f"validate: not validated: {summary['reason']}", file=sys.stderr)
@@ -415,6 +452,17 @@ def _set_pair(text):
         raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
     key, value = text.split("=", 1)
     return key.strip(), value.strip()
+
+
+def _whole(option, text):
+    """A whole number >= 1 given as text, or :class:`InputError` naming the option."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise InputError(option, text, "a whole number >= 1 or `power`")
+    return value
 
 
 def _factor_range(text):

@@ -37,6 +37,7 @@ the intervals' coverage needs thousands; on a campaign's data the two agree (the
 compares them).  ``tests/rsm/test_packing.py`` measures the coverage.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -98,6 +99,24 @@ class PackingFit:
         fit_variance = np.einsum("kp,mpq,kq->km", rows, self.covariance, rows)
         t = stats.t.ppf(0.5 + 0.5 * level, self.fresh_df)
         return mean, t * np.sqrt(self.fresh_variance + fit_variance)
+
+
+def fresh_seed_scatter(surface):
+    """The fresh-seed sd of a surface and its degrees of freedom, or (None, 0).
+
+    From the packing model (seed-to-seed plus within-seed) when the surface has one,
+    else the pure error of the centre runs, each on its own
+    packing.  None for a transformed surface (its scatter is not in response units).
+    """
+    if surface is None or surface.transform.name != "none":
+        return None, 0.0
+    for sd_key, df_key in (("fresh_seed_sd", "fresh_seed_df"),
+                           ("pure_error_sd", "pure_error_df")):
+        sd, df = surface.statistics.get(sd_key), surface.statistics.get(df_key)
+        if sd is not None and df is not None and math.isfinite(sd) and math.isfinite(df) \
+                and df >= 1:
+            return float(sd), float(df)
+    return None, 0.0
 
 
 def packing_matrix(seeds):
