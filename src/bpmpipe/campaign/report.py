@@ -121,7 +121,8 @@ DIGITS = 4
 
 #: the kind of quantity of each response (by response name and dataset variable)
 RESPONSE_QUANTITIES = {"ucs": "stress", "young": "modulus", "poisson": "ratio",
-                       "ucs_pa": "stress", "young_pa": "modulus"}
+                       "ucs_pa": "stress", "young_pa": "modulus", "bts": "stress",
+                       "friction_angle": "angle", "ci_ratio": "ratio"}
 
 #: the kind of quantity of an SI unit of :data:`bpmpipe.params.SPECS`
 SI_QUANTITIES = {"Pa": "stress", "deg": "angle", "m": "length", "1": "ratio"}
@@ -564,7 +565,68 @@ def _calibration_section(optimum, layout):
         parts += [f"<details><summary>Family of solutions ({len(family)} distinct, first "
                   f"{FAMILY_ROWS} by distance from the centre)</summary>",
                   _table(in_units(family.head(FAMILY_ROWS))), "</details>"]
+    return parts + _identification_parts(optimum)
+
+
+def _identification_parts(optimum):
+    """The split of the lab data, any conflict, each factor's feasible range, the extremes
+    and the validation plan (the keys issue #13 added to optimum.json)."""
+    parts = []
+    split = optimum.get("split")
+    if split:
+        fitted = "; ".join(
+            f"{r} {fmt(r, v)}" + (f" ± {fmt(r, split['target_sd'][r])}"
+                                  if r in split["target_sd"] else "")
+            for r, v in split["targets"].items())
+        diagnostic = "; ".join(f"{r} {fmt(r, v)}" for r, v in split["diagnostic"].items())
+        parts += ["<h3>Lab data: fitted and diagnostic</h3>",
+                  f"<p>Fitted (targets): {_e(fitted)}. Diagnostic, compared by the gap "
+                  f"diagnosis only: {_e(diagnostic or 'none')}.</p>"]
+    if optimum.get("conflict"):
+        rows = [{"target": row["response"], "lab": fmt(row["response"], row["target"]),
+                 "predicted": fmt(row["response"], row["predicted"]),
+                 "residual": fmt(row["response"], row["residual"]),
+                 "in lab sd": _num(row["in_sd"]),
+                 "conflicting": _yes_no(row["conflicting"])} for row in optimum["conflict"]]
+        parts += ["<h3 class='bad'>Conflict among the targets</h3>",
+                  "<p class='bad'>The best pick misses a target by more than its lab sd; "
+                  "every target's residual:</p>", _table(pd.DataFrame(rows))]
+    if optimum.get("feasible"):
+        pick = optimum["pick"]["natural"] or {}
+        rows = [{"factor": row["factor"], "pick": fmt(row["factor"], pick.get(row["factor"])),
+                 "feasible range": f"{fmt(row['factor'], row.get('low'))} .. "
+                                   f"{fmt(row['factor'], row.get('high'))}",
+                 "coded": f"{row['coded_low']:+.2f} .. {row['coded_high']:+.2f}",
+                 "identified": "yes" if row["identified"] else
+                               "NOT identified by these targets"}
+                for row in optimum["feasible"]]
+        parts += ["<h3>Which factors do the targets pin?</h3>",
+                  f"<p>{_e(FEASIBLE_NOTE)}</p>", _table(pd.DataFrame(rows))]
+    if optimum.get("extremes"):
+        rows = [{"member": f"{m['end']} end of {m['varied']}",
+                 **{name: fmt(name, value) for name, value in (m["natural"] or {}).items()}}
+                for m in optimum["extremes"]]
+        parts += ["<h3>The solution family's extremes</h3>", _table(pd.DataFrame(rows))]
+    plan = optimum.get("validation_plan")
+    if plan:
+        needed = ", ".join(f"{r} {n if n is not None else 'more than reserved'}"
+                           for r, n in plan["needed"].items())
+        text = (f"Validation seeds: {plan['replicates']} ({', '.join(map(str, plan['seeds']))})"
+                f"; the equivalence test's {100 * plan['power']:g} % power needs {needed}.")
+        state = "bad" if plan["capped"] else "muted"
+        if plan["capped"]:
+            text += " Capped by validation.max_replicates: the test may not show equivalence."
+        parts.append(f"<p class='{state}'>{_e(text)}</p>")
     return parts
+
+
+#: how the feasible-range table is read
+FEASIBLE_NOTE = (
+    "Each factor's range over the solution set: the settings inside the search box whose "
+    "predictions of the targets equal the pick's (within the optimiser's tolerance).  A "
+    "factor whose range spans the design is not identified by these targets: its value "
+    "in the pick is the choice rule's, not the lab data's; more targets (or a diagnostic "
+    "feature made a target) would pin it.")
 
 
 #: how the validation table's acceptance is read
@@ -590,6 +652,25 @@ def _equivalence_columns(response, entry):
             f"{100 * (1 - 2 * test['alpha']):g} % CI of the mean": " .. ".join(
                 fmt(response, v) for v in test["interval"]),
             "seeds the test's power needs": entry.get("replicates_for_power") or "-"}
+
+
+def _extremes_parts(validation):
+    """The family's two extremes validated beside the pick, paired on the seeds."""
+    extremes = validation.get("extremes") or {}
+    if not extremes:
+        return []
+    rows = []
+    for end, entry in extremes.items():
+        row = {"member": f"{end} end of {entry['varied']}"}
+        for response, mean in entry["mean"].items():
+            difference = entry["difference_to_pick"][response]
+            row[f"{response} mean"] = fmt(response, mean)
+            row[f"{response} − pick"] = fmt(response, difference)
+        rows.append(row)
+    return ["<h3>The solution family's extremes, validated</h3>",
+            "<p>Each extreme on the pick's first seeds (the same packings, so the "
+            "difference to the pick is what the free factors change, not packing "
+            "scatter).</p>", _table(pd.DataFrame(rows))]
 
 
 def _validation_section(validation):
@@ -619,6 +700,7 @@ def _validation_section(validation):
         rows.append(row)
     parts.append(_table(pd.DataFrame(rows)))
     parts.append(f"<p>{_e(EQUIVALENCE_NOTE)}</p>")
+    parts += _extremes_parts(validation)
     if validation["failed_runs"]:
         parts += ["<p class='bad'>Failed validation runs:</p><ul>"]
         parts += [f"<li>seed {f['seed']} (exit {f['exit_code']}): {_e(f['reason'])}</li>"
