@@ -149,3 +149,24 @@ def test_snakemake_stops_before_any_job_on_a_bad_config(tmp_path, edit, message)
     assert "invalid campaign configuration" in output
     assert message in output
     assert not (root / "results").exists()
+
+
+def test_a_target_no_design_run_measures_is_refused_with_the_way_out(default_config):
+    default_config["targets"]["bts"] = 9.3e6
+    del default_config["diagnostic"]["bts"]
+    (problem,) = problems_of(default_config)
+    assert problem.startswith("targets.bts = 9300000.0: no virtual test")
+    assert "under diagnostic" in problem
+
+
+def test_a_feature_is_fitted_or_diagnostic_not_both(default_config):
+    default_config["targets"]["poisson"] = 0.26
+    (problem,) = problems_of(default_config)
+    assert problem.startswith("diagnostic.poisson: also a target")
+
+
+def test_the_split_is_what_the_config_says(default_config):
+    campaign = validate_config(default_config, SCHEMA)
+    assert campaign.split() == {"targets": {"ucs": 2.0e8, "young": 6.9e10},
+                                "target_sd": {"ucs": 2.2e7, "young": 5.8e9},
+                                "diagnostic": {"poisson": 0.26, "bts": 9.3e6, "ci_ratio": 0.4}}

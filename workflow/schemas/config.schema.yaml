@@ -35,23 +35,23 @@ properties:
                  description: "crack-initiation stress / UCS [1] (needs the UCS test's crack record)"}
 
   target_sd:
-    description: lab standard deviation of each target; residuals are scaled by it, and a miss by more than it is a conflict (default none - relative errors)
+    description: lab standard deviation of each target; residuals are scaled by it, and a miss by more than it is a conflict (default none - relative errors; null - none for that target)
     type: object
     additionalProperties: false
     default: {}
     properties:
-      ucs: {type: number, exclusiveMinimum: 0}
-      young: {type: number, exclusiveMinimum: 0}
-      poisson: {type: number, exclusiveMinimum: 0}
-      bts: {type: number, exclusiveMinimum: 0}
-      friction_angle: {type: number, exclusiveMinimum: 0}
-      ci_ratio: {type: number, exclusiveMinimum: 0}
+      ucs: {type: [number, "null"], exclusiveMinimum: 0}
+      young: {type: [number, "null"], exclusiveMinimum: 0}
+      poisson: {type: [number, "null"], exclusiveMinimum: 0}
+      bts: {type: [number, "null"], exclusiveMinimum: 0}
+      friction_angle: {type: [number, "null"], exclusiveMinimum: 0}
+      ci_ratio: {type: [number, "null"], exclusiveMinimum: 0}
 
   diagnostic:
-    description: lab features the calibration does not fit (compared by the gap diagnosis only), SI units
+    description: lab features the calibration does not fit (compared by the gap diagnosis only), SI units; null - not in the lab data
     type: object
     default: {}
-    additionalProperties: {type: number}
+    additionalProperties: {type: [number, "null"]}
 
   weights:
     description: weight of each target's squared scaled residual (matters only when not all can be hit)

@@ -175,8 +175,10 @@ def validate_config(config, schema):
         name=filled["campaign"],
         config=filled,
         targets={name: float(value) for name, value in filled["targets"].items()},
-        target_sd={name: float(value) for name, value in filled["target_sd"].items()},
-        diagnostic={name: float(value) for name, value in filled["diagnostic"].items()},
+        target_sd={name: float(value) for name, value in filled["target_sd"].items()
+                   if value is not None},
+        diagnostic={name: float(value) for name, value in filled["diagnostic"].items()
+                    if value is not None},
         weights={name: float(value) for name, value in filled["weights"].items()},
         factors=factors,
         physics=physics,
@@ -226,8 +228,8 @@ def _semantic_checks(config):
                if key not in config["factors"] and key != SEED_KEY}
 
     for section in ("weights", "target_sd"):
-        for name in config[section]:
-            if name not in config["targets"]:
+        for name, value in config[section].items():
+            if name not in config["targets"] and value is not None:
                 problems.append(f"{section}.{name}: for a response without a target; "
                                 "targets: " + ", ".join(config["targets"]))
     for name, value in config["targets"].items():
@@ -236,8 +238,8 @@ def _semantic_checks(config):
                 f"targets.{name} = {value!r}: no virtual test of a campaign measures {name} "
                 "yet (each design run is a UCS test: " + ", ".join(RESPONSES) + "); give it "
                 "under diagnostic: so the gap diagnosis compares it")
-    for name in config["diagnostic"]:
-        if name in config["targets"]:
+    for name, value in config["diagnostic"].items():
+        if name in config["targets"] and value is not None:
             problems.append(f"diagnostic.{name}: also a target; a lab feature is fitted "
                             "(targets) or diagnostic, not both")
     validation = config["validation"]

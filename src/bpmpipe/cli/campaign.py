@@ -232,6 +232,24 @@ def register(subparsers):
               cmd_status)
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
+    p = command("init", "write a campaign config for a rock from its lab data", cmd_init,
+                description="Write a commented campaign config (merged over "
+                            "config/config.yaml) whose factor ranges are centred on the lab "
+                            "targets by the model's measured scaling (UCS ~ k1 sigma_c, "
+                            "E ~ k2 E_bar; bpmpipe.campaign.rockconfig).  UCS and E are the "
+                            "targets; every other lab feature is diagnostic.  Run it with "
+                            "`python -m bpmpipe.campaign run --configfile OUT`.")
+    p.add_argument("--lab", required=True, metavar="FILE",
+                   help="lab data set (format bpmpipe-lab/1, e.g. config/lab/lac_du_bonnet.yaml)")
+    p.add_argument("--out", required=True, metavar="FILE", help="campaign config to write")
+    p.add_argument("--name", metavar="NAME", help="campaign name (default: from the rock)")
+    p.add_argument("--size", choices=("default", "ci"), default="default",
+                   help="specimen size of the scaling; ci also writes the CI size's settings "
+                        "(run with --workflow-profile profiles/ci)")
+    p.add_argument("--scaling", type=_scaling, metavar="K1,K2",
+                   help="UCS/sigma_c and E/E_bar instead of the measured ones of --size")
+    p.add_argument("--force", action="store_true", help="overwrite OUT")
+
     p = command("run", "run the campaign (Snakemake), one at a time in this folder",
                 cmd_run, description=launch.__doc__)
     p.add_argument("snakemake_args", nargs=argparse.REMAINDER, metavar="SNAKEMAKE_ARGUMENTS",
@@ -413,6 +431,27 @@ def cmd_report(args):
     write_report(layout, args.seeds, args.out)
     print(f"report: {args.out}", file=sys.stderr)
     return 0
+
+
+def cmd_init(args):
+    """Write a campaign config for the rock of ``--lab``."""
+    from bpmpipe.campaign.rockconfig import write_rock_config
+
+    write_rock_config(args.lab, args.out, force=args.force, name=args.name, size=args.size,
+                      scaling=args.scaling)
+    print(f"init: campaign config -> {args.out}; run it with "
+          f"`python -m bpmpipe.campaign run --configfile {args.out}`"
+          + (" --workflow-profile profiles/ci" if args.size == "ci" else ""), file=sys.stderr)
+    return 0
+
+
+def _scaling(text):
+    """``K1,K2`` of ``--scaling``."""
+    try:
+        k1, k2 = (float(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected K1,K2 (two numbers), got {text!r}") from None
+    return k1, k2
 
 
 def cmd_run(args):

@@ -1,0 +1,199 @@
+"""A campaign configuration for any rock, from its lab data (``bpmpipe init``).
+
+The default campaign's factor ranges are centred on Lac du Bonnet granite.  For another
+rock they must move with its targets, or the targets fall outside the design and the
+optimiser (which never extrapolates) cannot reach them.  :func:`rock_config` centres
+them by the model's measured scaling
+
+    UCS ~ k1 * sigma_c (with c = sigma_c),     E ~ k2 * E_bar,
+
+so sigma_c = c = UCS / k1 and E_bar = E / k2 sit at the centre of the design, and each
+range keeps the default campaign's relative half-width (:data:`RELATIVE_HALF_WIDTH`).
+The bond friction angle and stiffness ratio keep the default ranges (they are not
+scaled by the targets).  Every other setting (design, fit, optimiser, validation,
+physics) is the default campaign's: the file is merged over ``config/config.yaml``.
+
+The lab data's UCS and E (with their sd) are the targets; every other feature they hold
+(Poisson's ratio, BTS, sigma_ci / UCS, the envelope's friction angle) is diagnostic:
+the split the gap diagnosis reads.
+"""
+
+import re
+import textwrap
+from pathlib import Path
+
+from bpmpipe.data.atomic import write_text_atomic
+from bpmpipe.errors import FileInputError, InputError
+from bpmpipe.lab.labdata import read_labdata
+from bpmpipe.lab.labsummary import summarize
+
+#: the model's scaling (k1, k2) per specimen size, measured with this DEM and the default
+#: installation gap (config/config.yaml and config/ci.yaml state the runs): resolution
+#: 13.5, sigma_c = c = 175 MPa, E_bar = 90 GPa -> UCS 208 MPa, E 68.7 GPa, and 275 / 120 ->
+#: 321 MPa / 91 GPa (8 seeds): k1 = 1.17, k2 = 0.76; resolution 7 at the CI loading rate,
+#: 400 / 160 -> 345 MPa / 99 GPa (seeds 1-2): k1 = 0.86, k2 = 0.62
+SCALING = {"default": (1.17, 0.76), "ci": (0.86, 0.62)}
+
+#: relative half-width of the strength and modulus ranges: the default campaign's
+#: (sigma_c 100-250 MPa about 175: 0.43; E_bar 60-120 GPa about 90: 1/3), wide enough
+#: that the scaling's error (a few per cent between seeds and sizes) keeps the targets
+#: well inside the factorial cube
+RELATIVE_HALF_WIDTH = {"strength": 0.43, "modulus": 1.0 / 3.0}
+
+#: the diagnostic features a lab data set can give (:func:`lab_features`)
+DIAGNOSTIC_FEATURES = ("poisson", "bts", "ci_ratio", "friction_angle")
+
+#: the CI size's settings (config/ci.yaml): a tiny specimen, a faster loading rate
+CI_SETTINGS = textwrap.dedent("""\
+    # CI size (config/ci.yaml): ~540 particles, twice the default loading rate; checks
+    # that the campaign runs, not the physics.
+    specimen:
+      resolution: 7.0
+    test:
+      strain_per_transit: 1.32e-4
+      relax_steps: 1000
+    design:
+      center_points: 3
+    """)
+
+
+def lab_features(path):
+    """The targets (mean, sd) and the diagnostic features of a lab data set, SI units.
+
+    Returns
+    -------
+    targets : dict[str, tuple[float, float or None]]
+        ``ucs`` and ``young``.
+    diagnostic : dict[str, float]
+        ``poisson``, ``bts``, ``ci_ratio`` (sigma_ci / UCS), ``friction_angle`` (of the
+        Mohr-Coulomb envelope), whichever the data hold.
+    rock : str
+
+    Raises
+    ------
+    FileInputError
+        If the data set has no UCS test with both UCS and Young's modulus.
+    """
+    data = read_labdata(path)
+    summary = summarize(data)
+    stats = {(g["test"], g["quantity"]): g for g in summary["groups"]
+             if g["confining_pa"] is None}
+    missing = [name for name in ("ucs", "young") if ("ucs", name) not in stats]
+    if missing:
+        raise FileInputError("lab", path, "a UCS test giving " + " and ".join(missing)
+                             + " (the targets of a campaign)")
+    targets = {name: (float(stats[("ucs", name)]["mean"]), stats[("ucs", name)]["sd"])
+               for name in ("ucs", "young")}
+    diagnostic = {}
+    if ("ucs", "poisson") in stats:
+        diagnostic["poisson"] = float(stats[("ucs", "poisson")]["mean"])
+    if ("bts", "bts") in stats:
+        diagnostic["bts"] = float(stats[("bts", "bts")]["mean"])
+    if ("ucs", "sigma_ci") in stats:
+        diagnostic["ci_ratio"] = float(stats[("ucs", "sigma_ci")]["mean"]) / targets["ucs"][0]
+    if isinstance(summary["envelope"], dict):
+        diagnostic["friction_angle"] = float(summary["envelope"]["friction_angle_deg"])
+    return targets, diagnostic, data.rock
+
+
+def rock_config(lab_path, *, name=None, size="default", scaling=None):
+    """The text of a commented campaign config for the rock of ``lab_path``.
+
+    Parameters
+    ----------
+    lab_path : str or Path
+        A lab data set (format ``bpmpipe-lab/1``, :mod:`bpmpipe.lab.labdata`).
+    name : str, optional
+        Campaign name (default: the rock's name as a file-name-safe slug, ``_ci`` added
+        at the CI size so that the two sizes keep separate results folders).
+    size : {"default", "ci"}
+        Specimen size the scaling is for; ``ci`` also writes the CI size's settings.
+    scaling : tuple[float, float], optional
+        (k1, k2) instead of the measured :data:`SCALING` of ``size``.
+
+    Returns
+    -------
+    str
+        YAML with comments, to merge over ``config/config.yaml``.
+    """
+    if size not in SCALING:
+        raise InputError("size", size, "one of " + ", ".join(SCALING))
+    k1, k2 = SCALING[size] if scaling is None else scaling
+    for label, k in (("k1", k1), ("k2", k2)):
+        if not (isinstance(k, float | int) and k > 0):
+            raise InputError(f"scaling {label}", k, "a number > 0")
+    targets, diagnostic, rock = lab_features(lab_path)
+    name = name or _slug(rock) + ("_ci" if size == "ci" else "")
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
+        raise InputError("name", name, "letters, digits, '_', '.', '-' (a folder name)")
+    ucs, ucs_sd = targets["ucs"]
+    young, young_sd = targets["young"]
+    strength, modulus = ucs / k1, young / k2
+    s_half, m_half = RELATIVE_HALF_WIDTH["strength"], RELATIVE_HALF_WIDTH["modulus"]
+    lines = [
+        f"# Campaign for {rock}, written by `bpmpipe init --lab {lab_path}`.",
+        "# Merged over config/config.yaml (design, fit, optimiser, validation and physics",
+        "# are the default campaign's).  Run it with",
+        "#   python -m bpmpipe.campaign run --configfile <this file>"
+        + (" --workflow-profile profiles/ci" if size == "ci" else ""),
+        "#",
+        f"# Factor ranges centred on the targets by the model's scaling at the {size} size:",
+        f"#   UCS ~ k1 sigma_c (c = sigma_c), k1 = {k1:g};   E ~ k2 E_bar, k2 = {k2:g}",
+        f"# so sigma_c = c = {strength / 1e6:.4g} MPa and E_bar = {modulus / 1e9:.4g} GPa at "
+        "the centre,",
+        f"# +/-{100 * s_half:.0f} % and +/-{100 * m_half:.0f} % at the axial extremes (the "
+        "default campaign's relative widths).",
+        "# Keys this rock's data lack are null: the file is merged key by key over",
+        "# config/config.yaml, whose Lac du Bonnet values must not leak in.",
+        f"campaign: {name}",
+        "",
+        "# fitted by the calibration",
+        "targets:",
+        f"  ucs: {_number(ucs)}          # Pa",
+        f"  young: {_number(young)}        # Pa",
+    ]
+    lines += ["# lab standard deviations (null: not in the data; relative errors then)",
+              "target_sd:"]
+    lines += [f"  {key}: {_number(sd) if sd else 'null'}"
+              for key, sd in (("ucs", ucs_sd), ("young", young_sd))]
+    lines += ["# in the lab data, not fitted: compared by the gap diagnosis (SI units)",
+              "diagnostic:"]
+    lines += [f"  {key}: {_number(diagnostic[key]) if key in diagnostic else 'null'}"
+              for key in DIAGNOSTIC_FEATURES]
+    lines += [
+        "",
+        "factors:",
+        f"  bond.tensile_strength: {{low: {_number(strength * (1 - s_half))}, "
+        f"high: {_number(strength * (1 + s_half))}}}",
+        f"  bond.cohesion: {{low: {_number(strength * (1 - s_half))}, "
+        f"high: {_number(strength * (1 + s_half))}}}",
+        f"  bond.effective_modulus: {{low: {_number(modulus * (1 - m_half))}, "
+        f"high: {_number(modulus * (1 + m_half))}}}",
+        "  bond.friction_angle: {low: 0.0, high: 60.0}",
+        "  bond.stiffness_ratio: {low: 1.5, high: 3.5}",
+        "",
+    ]
+    text = "\n".join(lines)
+    return text + (CI_SETTINGS if size == "ci" else "")
+
+
+def write_rock_config(lab_path, out, *, force=False, **options):
+    """Write :func:`rock_config` to ``out`` atomically (refuses to overwrite unless forced)."""
+    if Path(out).exists() and not force:
+        raise FileInputError("out", out, "a path that does not exist yet (or --force)")
+    write_text_atomic(out, rock_config(lab_path, **options))
+    return out
+
+
+def _number(value):
+    """A float YAML 1.1 reads as a number (a point in the mantissa, a signed exponent)."""
+    mantissa, exponent = f"{float(value):.6e}".split("e")
+    mantissa = mantissa.rstrip("0")
+    mantissa += "0" if mantissa.endswith(".") else ""
+    return f"{mantissa}e{int(exponent):+d}"
+
+
+def _slug(text):
+    """A campaign name from a rock's name."""
+    slug = re.sub(r"[^A-Za-z0-9]+", "_", text).strip("_").lower()
+    return slug or "rock"

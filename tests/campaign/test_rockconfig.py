@@ -1,0 +1,93 @@
+"""`bpmpipe init`: a campaign config for any rock, centred on its targets by the scaling."""
+
+import copy
+
+import pytest
+import yaml
+from snakemake.utils import update_config
+
+from bpmpipe.campaign.config import validate_config
+from bpmpipe.campaign.rockconfig import RELATIVE_HALF_WIDTH, SCALING, rock_config
+from bpmpipe.cli.main import main
+from bpmpipe.errors import FileInputError, InputError
+from conftest import REPO, SCHEMA
+
+LDB = REPO / "config" / "lab" / "lac_du_bonnet.yaml"
+
+#: the far rock of issue #13: UCS 30 MPa, E 8 GPa, nu 0.15, BTS 3 MPa
+FAR_ROCK = """\
+format: bpmpipe-lab/1
+rock: Far sandstone
+units: {stress: MPa, modulus: GPa, length: mm}
+specimens:
+  - id: far-ucs
+    test: ucs
+    results: {ucs: {mean: 30, sd: 3}, young: {mean: 8, sd: 0.8}, poisson: 0.15}
+  - id: far-bts
+    test: bts
+    results: {bts: 3}
+"""
+
+
+@pytest.fixture
+def far_rock(tmp_path):
+    path = tmp_path / "far_rock.yaml"
+    path.write_text(FAR_ROCK)
+    return path
+
+
+def merged(text, default_config):
+    """The rock's config merged over config/config.yaml, as Snakemake merges --configfile."""
+    config = copy.deepcopy(default_config)
+    update_config(config, yaml.safe_load(text))
+    return validate_config(config, SCHEMA)
+
+
+@pytest.mark.parametrize("size", sorted(SCALING))
+def test_far_rock_config_is_centred_on_its_targets(far_rock, default_config, size):
+    campaign = merged(rock_config(far_rock, size=size), default_config)
+    k1, k2 = SCALING[size]
+    assert campaign.targets == {"ucs": 3.0e7, "young": 8.0e9}
+    assert campaign.target_sd == {"ucs": 3.0e6, "young": 8.0e8}
+    # the lab data's other features are diagnostic; Lac du Bonnet's sigma_ci/UCS does
+    # not leak in from config/config.yaml
+    assert campaign.diagnostic == {"poisson": 0.15, "bts": 3.0e6}
+    for factor, target, k, kind in (("bond.tensile_strength", 3.0e7, k1, "strength"),
+                                    ("bond.cohesion", 3.0e7, k1, "strength"),
+                                    ("bond.effective_modulus", 8.0e9, k2, "modulus")):
+        low, high = campaign.factors[factor]
+        assert k * (low + high) / 2 == pytest.approx(target, rel=1e-6)
+        assert (high - low) / (high + low) == pytest.approx(RELATIVE_HALF_WIDTH[kind],
+                                                            rel=1e-5)
+    assert campaign.factors["bond.friction_angle"] == (0.0, 60.0)
+    # the same design as the default campaign's (or the CI size's)
+    assert len(campaign.design_table()) == (29 if size == "ci" else 32)
+    assert campaign.name == "far_sandstone" + ("_ci" if size == "ci" else "")
+
+
+def test_lac_du_bonnet_gives_back_the_default_targets(default_config):
+    campaign = merged(rock_config(LDB), default_config)
+    assert campaign.targets == {"ucs": 2.0e8, "young": 6.9e10}
+    assert campaign.target_sd == {"ucs": 2.2e7, "young": 5.8e9}
+    assert campaign.diagnostic == pytest.approx({"poisson": 0.26, "bts": 9.3e6,
+                                                 "ci_ratio": 0.4})
+
+
+def test_init_command_writes_once_and_refuses_to_overwrite(far_rock, tmp_path, capsys):
+    out = tmp_path / "far.yaml"
+    assert main(["init", "--lab", str(far_rock), "--out", str(out)]) == 0
+    assert "k1 = 1.17" in out.read_text()
+    assert main(["init", "--lab", str(far_rock), "--out", str(out)]) == 2
+    assert "--force" in capsys.readouterr().err
+
+
+def test_lab_data_without_a_modulus_is_refused(tmp_path):
+    path = tmp_path / "no_modulus.yaml"
+    path.write_text(FAR_ROCK.replace(", young: {mean: 8, sd: 0.8}", ""))
+    with pytest.raises(FileInputError, match="young"):
+        rock_config(path)
+
+
+def test_bad_scaling_named(far_rock):
+    with pytest.raises(InputError, match="scaling k2"):
+        rock_config(far_rock, scaling=(1.0, 0.0))
