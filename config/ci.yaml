@@ -11,9 +11,17 @@ test:
   strain_per_transit: 1.32e-4
   relax_steps: 1000
 
-# 16 factorial + 10 axial + 3 centre = 29 runs (2 degrees of freedom of pure error)
+# 16 factorial + 10 axial + 3 centre = 29 runs (centre c01 on the common seed 1, c02 and
+# c03 on seeds 2 and 3: 2 degrees of freedom of seed-to-seed scatter)
 design:
   center_points: 3
+
+# At most 3 validation seeds of the pick (the power the equivalence test would need at
+# this size, ~45 UCS seeds with 3 packings' worth of seed variance, is not the CI's
+# point) and one seed per extreme of the family: 5 validation runs.
+validation:
+  max_replicates: 3
+  extreme_replicates: 1
 
 # At resolution 7, this loading rate and the default campaign's installation gap, UCS ~
 # 0.86 sigma_c and E ~ 0.62 E_bar (measured: sigma_c = c = 400 MPa, E_bar = 160 GPa

@@ -432,10 +432,8 @@ def _scatter_columns(response, stats):
     """Lack-of-fit p (when the design supports it) or the seed variance components."""
     if stats.get("lack_of_fit_supported", True):
         return {"lack-of-fit p": _num(stats["lack_of_fit_p"])}
-    shown, scale = DISPLAY_UNITS.get(quantity(response), ("", 1.0))
-    suffix = f" [{shown}]" if shown else ""
-    return {f"seed sd{suffix}": _num(stats["seed_sd"] * scale),
-            f"within-seed sd{suffix}": _num(stats["within_seed_sd"] * scale)}
+    return {"seed sd": fmt(response, stats["seed_sd"]),
+            "within-seed sd": fmt(response, stats["within_seed_sd"])}
 
 
 def _design_section(design, dataset):
