@@ -113,10 +113,10 @@ design:
   # Packings carrying the factorial and axial runs: 1 = all on base_seed; B >= 2 = the
   # axial pairs on base_seed + 1 .. base_seed + B - 1 (each pair on one packing).  The
   # surfaces are fitted with the packing as a random effect whatever B.  1 is the
-  # default: in 4000 simulated campaigns with the measured scatter (tests/rsm/
-  # test_packing.py) both 1 and 2 cover 0.95, and the median fresh-seed interval of E
-  # was 2.76 GPa (half-width) with 1 block against 3.52 with 2 (UCS: 17.7 vs 16.5 MPa);
-  # docs/campaign.md.  Same run count either way.
+  # default: in 4000 simulated campaigns per case with the measured scatter
+  # (tests/rsm/measure_blocks.py) 1, 2 and 3 blocks all cover 0.95-0.97, and the median
+  # fresh-seed half-width of E is 2.81 GPa with 1 block against 3.60 with 2 (UCS: 17.8
+  # against 16.5 MPa); docs/campaign.md.  Same run count either way.
   blocks: 1
   centre_replicate_seeds: true
 
