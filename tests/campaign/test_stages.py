@@ -14,7 +14,9 @@ from scipy import stats
 from synthetic import campaign_config, write_synthetic_campaign, write_synthetic_run
 
 from bpmpipe.campaign.__main__ import main
+from bpmpipe.campaign.collect import read_dataset
 from bpmpipe.campaign.design import read_design
+from bpmpipe.campaign.fit import response_data
 from bpmpipe.campaign.layout import (
     FIT_FIGURES,
     FIT_TABLES,
@@ -38,6 +40,8 @@ from bpmpipe.campaign.report import (
 from bpmpipe.campaign.tracking import campaign_status, run_table
 from bpmpipe.rsm import read_model
 from bpmpipe.rsm.equivalence import replicates_for_power, tost
+from bpmpipe.rsm.packing import fit_with_packings
+from bpmpipe.rsm.terms import model_matrix
 from conftest import DEFAULT_CONFIG
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -80,7 +84,7 @@ def run_stages(layout, campaign, targets):
                  "--seeds", *map(str, seeds), "--runs",
                  *[layout.validation_run(s) for s in seeds],
                  "--extreme-runs", *[layout.extreme_run(e, s) for e, s in extremes],
-                 "--out", layout.validation,
+                 "--dataset", layout.dataset, "--out", layout.validation,
                  "--tolerance=ucs=0.05", "--tolerance=young=0.03"]) == 0
     assert main(["report", "--seeds", *map(str, seeds), "--inputs",
                  *report_input_files(layout, seeds), "--out", layout.report]) == 0
@@ -188,6 +192,27 @@ def test_validation_weighs_the_mean_against_the_packing_scatter(reached):
     np.testing.assert_allclose(ucs["observed_mean_ci"], [values.mean() - half,
                                                          values.mean() + half], rtol=1e-12)
     assert ucs["target_inside_observed_ci"] == bool(abs(values.mean() - ucs["target"]) <= half)
+
+
+def test_validation_runs_are_added_to_a_refit(reached):
+    _, layout = reached
+    validation = json.loads(Path(layout.validation).read_text())
+    optimum = json.loads(Path(layout.optimum).read_text())
+    dataset = read_dataset(layout.dataset)
+    ucs = validation["responses"]["ucs"]
+    surface = read_model(layout.model("ucs"))
+    coded, values, _ = response_data(dataset, "ucs")
+    seed_of = dict(zip(dataset["run"].values.astype(str), dataset["seed"].values, strict=True))
+    pick = np.array([[optimum["pick"]["coded"][n] for n in surface.factors]])
+    n = len(ucs["observed"])
+    x = np.vstack([coded[list(surface.factors)].to_numpy(), np.repeat(pick, n, axis=0)])
+    y = np.concatenate([values, list(ucs["observed"].values())])
+    seeds = [seed_of[r] for r in coded.index] + [int(s) for s in ucs["observed"]]
+    packed = fit_with_packings(model_matrix(x, surface.terms), y, np.array(seeds))
+    assert ucs["refit"]["runs"] == len(values) + n
+    assert ucs["refit"]["predicted"] == pytest.approx(
+        float(model_matrix(pick, surface.terms)[0] @ packed.coefficients[:, 0]), rel=1e-12)
+    assert ucs["refit"]["seed_sd"] == pytest.approx(np.sqrt(packed.seed_variance[0]))
 
 
 def test_optimum_records_the_split_the_ranges_and_the_plan(reached):

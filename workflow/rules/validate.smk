@@ -69,6 +69,7 @@ rule validate:
     input:
         optimum=L.optimum,
         models=[L.model(response) for response in RESPONSES],
+        dataset=L.dataset,
         runs=lambda wildcards: [L.validation_run(seed) for seed in PLANNED_SEEDS(wildcards)],
         extremes=lambda wildcards: [
             L.extreme_run(end, seed)
@@ -89,5 +90,5 @@ rule validate:
         L.log("validate"),
     shell:
         "python -m bpmpipe.campaign validate --optimum {input.optimum}"
-        " --models {input.models} --seeds {params.seeds} --runs {input.runs}"
+        " --models {input.models} --dataset {input.dataset} --seeds {params.seeds} --runs {input.runs}"
         " --extreme-runs {input.extremes} --out {output} {params.args} > {log} 2>&1"

@@ -636,16 +636,21 @@ EQUIVALENCE_NOTE = (
     "5 %, with the campaign's fresh-seed variance pooled with the seeds' own (the 90 % "
     "interval of the mean inside target ± tolerance).  'Not shown' means the seeds "
     "cannot tell, not that the goal is missed; the seeds the test's power needs say how "
-    "many would.")
+    "many would.  The refit adds the validation runs to the design runs and refits each "
+    "surface's terms: its prediction at the pick and fresh-seed interval.")
 
 
 def _equivalence_columns(response, entry):
-    """The TOST verdict of one response and the seeds its power needs."""
+    """The TOST verdict of one response, the seeds its power needs, and the refit."""
+    refit = entry.get("refit")
+    columns = {} if not refit else {
+        "refit with these seeds": f"{fmt(response, refit['predicted'])} ("
+        + " .. ".join(fmt(response, v) for v in refit["interval"]) + ")"}
     test = entry.get("equivalence")
     if not test:
-        return {}
+        return columns
     verdict = "shown" if test["equivalent"] else "not shown"
-    return {"equivalence (TOST)": f"{verdict} (p {test['p']:.2g}, {test['n']} seeds, "
+    return columns | {"equivalence (TOST)": f"{verdict} (p {test['p']:.2g}, {test['n']} seeds, "
                                   f"df {test['df']:.3g})",
             f"{100 * (1 - 2 * test['alpha']):g} % CI of the mean": " .. ".join(
                 fmt(response, v) for v in test["interval"]),

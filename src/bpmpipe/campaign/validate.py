@@ -37,6 +37,12 @@
     Fewest fresh seeds whose TOST declares equivalence with probability ``power`` when
     the model's mean is on target (:func:`bpmpipe.rsm.equivalence.replicates_for_power`).
 
+``refit``
+    The surface's terms refitted with the packing model on the design runs plus the
+    validation runs: ``runs``, ``predicted`` and ``interval`` at the pick (one fresh
+    seed), ``seed_sd``, ``within_seed_sd``, ``fresh_seed_df``.  None without the
+    dataset.
+
 Failed validation runs are listed under ``failed_runs`` with the reason.  When the
 targets were not reachable there are no validation runs; ``validated`` is false and
 ``reason`` says why.
@@ -48,12 +54,13 @@ import numpy as np
 from scipy import stats
 
 from bpmpipe.campaign.collect import STATUS_DONE
+from bpmpipe.campaign.fit import response_data
 from bpmpipe.campaign.layout import RESPONSES
 from bpmpipe.campaign.optimize import planned_extreme_runs, read_optimum
 from bpmpipe.data.runfile import read_run, run_parameters
 from bpmpipe.errors import InputError
 from bpmpipe.rsm.equivalence import DEFAULT_ALPHA, DEFAULT_POWER, replicates_for_power, tost
-from bpmpipe.rsm.packing import fresh_seed_scatter
+from bpmpipe.rsm.packing import fit_with_packings, fresh_seed_scatter
 from bpmpipe.rsm.terms import model_matrix
 
 #: relative tolerance of the check that a validation run was made at the pick
@@ -61,7 +68,7 @@ PARAMETER_RTOL = 1e-9
 
 
 def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEFAULT_ALPHA,
-                       power=DEFAULT_POWER, extreme_runs=()):
+                       power=DEFAULT_POWER, extreme_runs=(), dataset=None):
     """Compare the validation runs with the prediction at the optimum.
 
     Parameters
@@ -82,6 +89,9 @@ def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEF
     extreme_runs : Sequence[str]
         Run files of the family's two extremes, in the order of
         :func:`bpmpipe.campaign.optimize.planned_extreme_runs`.
+    dataset : xarray.Dataset, optional
+        The campaign dataset: the surfaces are refitted with the validation runs added
+        (``refit`` per response; needs ``models``).
 
     Returns
     -------
@@ -129,6 +139,8 @@ def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEF
         responses[response] = {
             **_scatter_checks(models.get(response) if models else None, optimum, values,
                               target, tolerance, alpha, power),
+            "refit": (None if dataset is None or not models or not values else
+                      _refit(dataset, models[response], optimum, values)),
             "target": target,
             "predicted": prediction["mean"],
             "interval": [low, high],
@@ -149,6 +161,33 @@ def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEF
             "failed_runs": failed, "responses": responses,
             "plan": optimum.get("validation_plan"),
             "extremes": _extremes(optimum_path, optimum, extreme_runs, observed)}
+
+
+def _refit(dataset, surface, optimum, values):
+    """The surface's terms refitted with the validation runs added (packing model).
+
+    Each validation run is one more run at the pick on a packing of its own, so it adds
+    to the seed-to-seed information of the centre runs: the refit gives the prediction
+    at the pick, its fresh-seed interval and the variance components with them.
+    """
+    coded, observed, _excluded = response_data(dataset, surface.response)
+    seed_of = dict(zip(dataset["run"].to_numpy().astype(str),
+                       dataset["seed"].to_numpy().astype(np.int64), strict=True))
+    seeds = [seed_of[run] for run in coded.index] + [int(seed) for seed in values]
+    pick = np.array([[optimum["pick"]["coded"][name] for name in surface.factors]])
+    x = np.vstack([coded[list(surface.factors)].to_numpy(dtype=float),
+                   np.repeat(pick, len(values), axis=0)])
+    z = surface.transform.forward(np.concatenate([observed, list(values.values())]))
+    packed = fit_with_packings(model_matrix(x, surface.terms), z, np.array(seeds))
+    mean, half = packed.interval(model_matrix(pick, surface.terms), optimum["level"])
+    centre, width = float(mean[0, 0]), float(half[0, 0])
+    inverse = surface.transform.inverse
+    return {"runs": len(seeds), "predicted": float(inverse(np.array([centre]))[0]),
+            "interval": [float(inverse(np.array([centre - width]))[0]),
+                         float(inverse(np.array([centre + width]))[0])],
+            "seed_sd": float(np.sqrt(packed.seed_variance[0])),
+            "within_seed_sd": float(np.sqrt(packed.within_variance[0])),
+            "fresh_seed_df": float(packed.fresh_df[0])}
 
 
 def _extremes(optimum_path, optimum, extreme_runs, pick_observed):

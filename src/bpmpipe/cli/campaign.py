@@ -199,6 +199,9 @@ def register(subparsers):
                         "reachable)")
     p.add_argument("--runs", nargs="*", default=[], metavar="FILE",
                    help="the validation run of each seed of --seeds, in the same order")
+    p.add_argument("--dataset", metavar="FILE",
+                   help="campaign dataset (campaign.nc): refit the surfaces with the "
+                        "validation runs added")
     p.add_argument("--extreme-runs", nargs="*", default=[], metavar="FILE",
                    help="the validation runs of the family's two extremes, in the order of "
                         "the plan in optimum.json (low then high, each over its seeds)")
@@ -401,9 +404,14 @@ def cmd_validate(args):
                          f"one run file per seed of --seeds ({len(args.seeds)} distinct)")
     runs = dict(zip(args.seeds, args.runs, strict=True))
     models = read_models(args.models)
+    dataset = None
+    if args.dataset:
+        from bpmpipe.campaign.collect import read_dataset
+
+        dataset = read_dataset(args.dataset)
     summary = validation_summary(args.optimum, runs, dict(args.tolerance), models,
                                  alpha=args.alpha, power=args.power,
-                                 extreme_runs=args.extreme_runs)
+                                 extreme_runs=args.extreme_runs, dataset=dataset)
     write_text_atomic(args.out, json.dumps(summary, indent=2) + "\n")
     if not summary["validated"]:
         print(f"validate: not validated: {summary['reason']}", file=sys.stderr)
