@@ -62,6 +62,13 @@ def test_far_rock_config_is_centred_on_its_targets(far_rock, default_config, siz
     assert campaign.factors["bond.friction_angle"] == (0.0, 60.0)
     # the same design as the default campaign's (or the CI size's)
     assert len(campaign.design_table()) == (29 if size == "ci" else 32)
+    # the CI size carries config/ci.yaml's settings (a command-line --configfile replaces
+    # the profile's): they must agree
+    if size == "ci":
+        ci = yaml.safe_load((REPO / "config" / "ci.yaml").read_text())
+        for section in ("specimen", "test", "design", "validation"):
+            for key, value in ci[section].items():
+                assert campaign.config[section][key] == value, (section, key)
     assert campaign.name == "far_sandstone" + ("_ci" if size == "ci" else "")
 
 

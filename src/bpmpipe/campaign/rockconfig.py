@@ -43,10 +43,12 @@ RELATIVE_HALF_WIDTH = {"strength": 0.43, "modulus": 1.0 / 3.0}
 #: the diagnostic features a lab data set can give (:func:`lab_features`)
 DIAGNOSTIC_FEATURES = ("poisson", "bts", "ci_ratio", "friction_angle")
 
-#: the CI size's settings (config/ci.yaml): a tiny specimen, a faster loading rate
+#: the CI size's settings, config/ci.yaml's (a --configfile given on the command line
+#: replaces the profile's config/ci.yaml, so the rock's file carries them itself)
 CI_SETTINGS = textwrap.dedent("""\
-    # CI size (config/ci.yaml): ~540 particles, twice the default loading rate; checks
-    # that the campaign runs, not the physics.
+    # CI size (config/ci.yaml): ~540 particles, twice the default loading rate, 3 centre
+    # runs, at most 3 validation seeds and 1 per extreme; checks that the campaign runs,
+    # not the physics.
     specimen:
       resolution: 7.0
     test:
@@ -54,6 +56,9 @@ CI_SETTINGS = textwrap.dedent("""\
       relax_steps: 1000
     design:
       center_points: 3
+    validation:
+      max_replicates: 3
+      extreme_replicates: 1
     """)
 
 
