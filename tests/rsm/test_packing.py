@@ -10,7 +10,7 @@ from scipy import stats
 
 from bpmpipe.doe import assign_seeds, central_composite
 from bpmpipe.errors import InputError
-from bpmpipe.rsm import fit_response_surface
+from bpmpipe.rsm import critical_t, fit_response_surface
 from bpmpipe.rsm.packing import fit_with_packings, packing_matrix
 from bpmpipe.rsm.terms import model_matrix, quadratic_terms
 
@@ -134,3 +134,14 @@ def test_packings_that_cannot_separate_the_variances_are_refused():
     every_run_its_own = np.arange(len(coded))
     with pytest.raises(InputError, match="seeds"):
         fit_with_packings(matrix, np.ones(len(coded)), every_run_its_own)
+
+
+def test_pareto_critical_t_uses_the_df_of_the_coefficient_tests():
+    rng = np.random.default_rng(7)
+    coded, seeds = design(1)
+    _matrix, _beta, y = simulate(coded, seeds, 2.0, 1.0, rng, 1)
+    fit = fit_response_surface(pd.DataFrame(coded, columns=list(FACTORS)), y[:, 0],
+                               eliminate=False, seeds=seeds)
+    within = fit.statistics["within_seed_df"]
+    assert within != fit.model.residual_df   # the fresh-seed df of the intervals
+    assert critical_t(fit) == pytest.approx(stats.t.ppf(0.975, within))

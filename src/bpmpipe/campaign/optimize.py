@@ -219,6 +219,10 @@ def _message(result, targets, search):
                      f"{100 * row['relative_error']:+.2f}%)")
         parts.append(text)
     predicted = "; ".join(parts)
+    if result.reachable and not result.exact:
+        return (f"no setting inside the {search} search box hits every target; the pick is "
+                f"the least-squares compromise in lab sd, which misses none by more than its "
+                f"sd: predicted {predicted}")
     if result.reachable:
         return (f"targets reached inside the {search} search box; {len(result.family)} distinct "
                 f"solutions, pick by rule {result.rule}: predicted {predicted}")

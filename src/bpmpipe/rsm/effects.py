@@ -10,6 +10,8 @@ other factors at the design centre (x = 0), as in the "one factor" and "interact
 plots of RSM software; they are predictions, not marginal means of the runs.
 """
 
+import math
+
 import numpy as np
 import pandas as pd
 from scipy import stats
@@ -45,8 +47,16 @@ def standardized_effects(fit):
 
 
 def critical_t(fit, significance=DEFAULT_SIGNIFICANCE):
-    """Two-sided critical value t(1 - significance/2, residual df) of the Pareto chart."""
-    return float(stats.t.ppf(1.0 - 0.5 * significance, fit.model.residual_df))
+    """Two-sided critical value t(1 - significance/2, df) of the Pareto chart.
+
+    df is that of the coefficients' t-tests: the residual df of an OLS fit, the
+    within-seed df of a fit with the packing as a random effect (whose model's
+    ``residual_df`` is the fresh-seed df of its prediction intervals instead).
+    """
+    df = fit.statistics.get("within_seed_df")
+    if df is None or not math.isfinite(df):
+        df = fit.model.residual_df
+    return float(stats.t.ppf(1.0 - 0.5 * significance, df))
 
 
 def factor_importance(fit):
