@@ -29,7 +29,8 @@ def test_default_config_is_valid_and_filled(default_config):
                                       "bond.effective_modulus", "bond.friction_angle",
                                       "bond.stiffness_ratio"]
     assert len(campaign.design_table()) == 16 + 10 + 6
-    assert campaign.validation_seeds() == [8, 9, 10]
+    # seeds 1..6 carry the design (centre c01 on the common seed 1); 8 reserved after them
+    assert campaign.validation_seeds() == list(range(7, 15))
     # factors and the seed are set per run, never in the physics files
     assert not set(campaign.physics) & (set(campaign.factors) | {"specimen.seed"})
 
@@ -38,7 +39,9 @@ def test_defaults_are_filled_in(default_config):
     del default_config["design"], default_config["validation"]
     campaign = validate_config(default_config, SCHEMA)
     assert campaign.design["center_points"] == 6
-    assert campaign.validation["replicates"] == 3
+    assert campaign.validation["replicates"] == "power"
+    assert campaign.validation["power"] == 0.8 and campaign.validation["max_replicates"] == 8
+    assert campaign.design["blocks"] == 1
     assert campaign.validation["tolerance"]["ucs"] == 0.05
 
 
@@ -146,3 +149,24 @@ def test_snakemake_stops_before_any_job_on_a_bad_config(tmp_path, edit, message)
     assert "invalid campaign configuration" in output
     assert message in output
     assert not (root / "results").exists()
+
+
+def test_a_target_no_design_run_measures_is_refused_with_the_way_out(default_config):
+    default_config["targets"]["bts"] = 9.3e6
+    del default_config["diagnostic"]["bts"]
+    (problem,) = problems_of(default_config)
+    assert problem.startswith("targets.bts = 9300000.0: no virtual test")
+    assert "under diagnostic" in problem
+
+
+def test_a_feature_is_fitted_or_diagnostic_not_both(default_config):
+    default_config["targets"]["poisson"] = 0.26
+    (problem,) = problems_of(default_config)
+    assert problem.startswith("diagnostic.poisson: also a target")
+
+
+def test_the_split_is_what_the_config_says(default_config):
+    campaign = validate_config(default_config, SCHEMA)
+    assert campaign.split() == {"targets": {"ucs": 2.0e8, "young": 6.9e10},
+                                "target_sd": {"ucs": 2.2e7, "young": 5.8e9},
+                                "diagnostic": {"poisson": 0.26, "bts": 9.3e6, "ci_ratio": 0.4}}

@@ -121,7 +121,8 @@ DIGITS = 4
 
 #: the kind of quantity of each response (by response name and dataset variable)
 RESPONSE_QUANTITIES = {"ucs": "stress", "young": "modulus", "poisson": "ratio",
-                       "ucs_pa": "stress", "young_pa": "modulus"}
+                       "ucs_pa": "stress", "young_pa": "modulus", "bts": "stress",
+                       "friction_angle": "angle", "ci_ratio": "ratio"}
 
 #: the kind of quantity of an SI unit of :data:`bpmpipe.params.SPECS`
 SI_QUANTITIES = {"Pa": "stress", "deg": "angle", "m": "length", "1": "ratio"}
@@ -335,7 +336,9 @@ def _answers(optimum, validation):
         for response, entry in validation["responses"].items():
             if entry["target"] is None:
                 continue
-            ok = entry["within_tolerance"]
+            # the goal is shown by the equivalence test where it could be made
+            ok = entry["within_tolerance"] if entry.get("equivalent") is None \
+                else entry["equivalent"]
             rows.append({
                 "property": response,
                 "target": fmt(response, entry["target"]),
@@ -344,12 +347,16 @@ def _answers(optimum, validation):
                 "error": _pct(entry["relative_error"]),
                 "goal (tolerance)": "-" if entry["tolerance"] is None
                                     else f"±{100 * entry['tolerance']:g}%",
-                "goal met": "yes" if ok else "NO" if ok is not None else "-",
+                "goal met": ("yes" if ok else "-" if ok is None else
+                             "NOT SHOWN" if entry.get("equivalent") is not None else "NO"),
+                "shown by": "equivalence test" if entry.get("equivalent") is not None
+                            else "point estimate",
             })
         met = [row["goal met"] for row in rows]
-        state = "good" if met and all(m != "NO" for m in met) else "bad"
+        state = "good" if met and all(m in ("yes", "-") for m in met) else "bad"
         verdict = ("every goal met" if state == "good" else
-                   f"{met.count('NO')} of {len(met)} goals missed")
+                   f"{len(met) - met.count('yes') - met.count('-')} of {len(met)} goals "
+                   "missed or not shown")
         parts += [f"<p class='{state}'>Validation on fresh packings: {verdict}.</p>",
                   _table(pd.DataFrame(rows))]
         others = [r for r, entry in validation["responses"].items() if entry["target"] is None]
@@ -376,8 +383,8 @@ def _answers(optimum, validation):
             if entry.get("mean_interval"):
                 row["interval of their mean"] = " .. ".join(
                     fmt(response, v) for v in entry["mean_interval"])
-            if entry.get("replicates_for_tolerance"):
-                row["seeds the tolerance needs"] = entry["replicates_for_tolerance"]
+            if entry.get("replicates_for_power"):
+                row["seeds the test's power needs"] = entry["replicates_for_power"]
         rows.append(row)
     parts += ["<p>The prediction of the response surfaces at the pick, with the scatter "
               "of one fresh packing; details under <a href='#validation'>Validation</a>.</p>",
@@ -395,9 +402,12 @@ def _fit_quality(fit_summary, sensitivity):
         rows.append({"response": response, "runs": stats["n_runs"], "terms": stats["n_terms"],
                      "R²": _num(stats["r_squared"]), "adj. R²": _num(stats["adj_r_squared"]),
                      "pred. R²": _num(stats["pred_r_squared"]),
-                     "lack-of-fit p": _num(stats["lack_of_fit_p"]),
+                     **_scatter_columns(response, stats),
                      "left out": len(summary["excluded_runs"])})
     parts = ["<h2>Summary: fit quality</h2>", _table(pd.DataFrame(rows))]
+    if not all(s["statistics"].get("lack_of_fit_supported", True)
+               for s in fit_summary.values()):
+        parts.append(f"<p class='muted'>{_e(NO_LACK_OF_FIT)}</p>")
     statements = [entry["seed_paper"]["statement"] for entry in sensitivity.values()
                   if "seed_paper" in entry]
     if statements:
@@ -405,6 +415,25 @@ def _fit_quality(fit_summary, sensitivity):
         parts += [f"<li>{_e(text)}</li>" for text in statements]
         parts += ["</ul>"]
     return parts
+
+
+#: why the quality table shows no lack-of-fit p for a fit with packings
+NO_LACK_OF_FIT = (
+    "No lack-of-fit test: the design runs share packings, so its numerator would be "
+    "within-seed scatter and its pure-error denominator (the centre runs, each on its own "
+    "packing) seed-to-seed scatter; the test would compare two different variances and "
+    "could not detect a misfit.  The fit is judged by predicted R² (PRESS) and by the "
+    "validation runs on fresh packings.  The surfaces are fitted with the packing as a "
+    "random effect: seed sd is the packing-to-packing scatter, within-seed sd the scatter "
+    "of runs on one packing; every interval for a fresh seed uses both and the fit variance.")
+
+
+def _scatter_columns(response, stats):
+    """Lack-of-fit p (when the design supports it) or the seed variance components."""
+    if stats.get("lack_of_fit_supported", True):
+        return {"lack-of-fit p": _num(stats["lack_of_fit_p"])}
+    return {"seed sd": fmt(response, stats["seed_sd"]),
+            "within-seed sd": fmt(response, stats["within_seed_sd"])}
 
 
 def _design_section(design, dataset):
@@ -462,8 +491,9 @@ def _response_section(response, layout, fit_summary, sensitivity):
     statistics = fit_summary["statistics"]
     shown, scale = DISPLAY_UNITS.get(quantity(response), ("", 1.0))
     scaled = natural and bool(shown)  # a transformed response has no unit
-    in_units_of = {"residual_sd": (f" [{shown}]", scale), "pure_error_sd": (f" [{shown}]", scale),
-                   "press": (f" [{shown}²]", scale ** 2)} if scaled else {}
+    in_units_of = {name: (f" [{shown}]", scale) for name in (
+        "residual_sd", "pure_error_sd", "seed_sd", "within_seed_sd", "fresh_seed_sd")}
+    in_units_of = in_units_of | {"press": (f" [{shown}²]", scale ** 2)} if scaled else {}
     stats = pd.DataFrame({
         "statistic": [name + in_units_of[name][0] if name in in_units_of else name
                       for name in statistics],
@@ -533,7 +563,117 @@ def _calibration_section(optimum, layout):
         parts += [f"<details><summary>Family of solutions ({len(family)} distinct, first "
                   f"{FAMILY_ROWS} by distance from the centre)</summary>",
                   _table(in_units(family.head(FAMILY_ROWS))), "</details>"]
+    return parts + _identification_parts(optimum)
+
+
+def _identification_parts(optimum):
+    """The split of the lab data, any conflict, each factor's feasible range, the extremes
+    and the validation plan (the keys issue #13 added to optimum.json)."""
+    parts = []
+    split = optimum.get("split")
+    if split:
+        fitted = "; ".join(
+            f"{r} {fmt(r, v)}" + (f" ± {fmt(r, split['target_sd'][r])}"
+                                  if r in split["target_sd"] else "")
+            for r, v in split["targets"].items())
+        diagnostic = "; ".join(f"{r} {fmt(r, v)}" for r, v in split["diagnostic"].items())
+        parts += ["<h3>Lab data: fitted and diagnostic</h3>",
+                  f"<p>Fitted (targets): {_e(fitted)}. Diagnostic, compared by the gap "
+                  f"diagnosis only: {_e(diagnostic or 'none')}.</p>"]
+    if optimum.get("conflict"):
+        rows = [{"target": row["response"], "lab": fmt(row["response"], row["target"]),
+                 "predicted": fmt(row["response"], row["predicted"]),
+                 "residual": fmt(row["response"], row["residual"]),
+                 "in lab sd": _num(row["in_sd"]),
+                 "conflicting": _yes_no(row["conflicting"])} for row in optimum["conflict"]]
+        parts += ["<h3 class='bad'>Conflict among the targets</h3>",
+                  "<p class='bad'>The best pick misses a target by more than its lab sd; "
+                  "every target's residual:</p>", _table(pd.DataFrame(rows))]
+    if optimum.get("feasible"):
+        pick = optimum["pick"]["natural"] or {}
+        rows = [{"factor": row["factor"], "pick": fmt(row["factor"], pick.get(row["factor"])),
+                 "feasible range": f"{fmt(row['factor'], row.get('low'))} .. "
+                                   f"{fmt(row['factor'], row.get('high'))}",
+                 "coded": f"{row['coded_low']:+.2f} .. {row['coded_high']:+.2f}",
+                 "identified": "yes" if row["identified"] else
+                               "NOT identified by these targets"}
+                for row in optimum["feasible"]]
+        parts += ["<h3>Which factors do the targets pin?</h3>",
+                  f"<p>{_e(FEASIBLE_NOTE)}</p>", _table(pd.DataFrame(rows))]
+    if optimum.get("extremes"):
+        rows = [{"member": f"{m['end']} end of {m['varied']}",
+                 **{name: fmt(name, value) for name, value in (m["natural"] or {}).items()}}
+                for m in optimum["extremes"]]
+        parts += ["<h3>The solution family's extremes</h3>", _table(pd.DataFrame(rows))]
+    plan = optimum.get("validation_plan")
+    if plan:
+        needed = ", ".join(f"{r} {n if n is not None else 'more than reserved'}"
+                           for r, n in plan["needed"].items())
+        text = (f"Validation seeds: {plan['replicates']} ({', '.join(map(str, plan['seeds']))})"
+                f"; the equivalence test's {100 * plan['power']:g} % power needs {needed}.")
+        state = "bad" if plan["capped"] else "muted"
+        if plan["capped"]:
+            text += " Capped by validation.max_replicates: the test may not show equivalence."
+        parts.append(f"<p class='{state}'>{_e(text)}</p>")
     return parts
+
+
+#: how the feasible-range table is read
+FEASIBLE_NOTE = (
+    "Each factor's range over the solution set: the settings inside the search box whose "
+    "predictions of the targets equal the pick's (within the optimiser's tolerance).  A "
+    "factor whose range spans the design is not identified by these targets: its value "
+    "in the pick is the choice rule's, not the lab data's; more targets (or a diagnostic "
+    "feature made a target) would pin it.")
+
+
+#: how the validation table's acceptance is read
+EQUIVALENCE_NOTE = (
+    "Both intervals are for fresh packings: the surfaces carry the packing as a random "
+    "effect, so their scatter is seed-to-seed plus within-seed plus the fit's own. "
+    "Acceptance is an equivalence test (TOST): the mean of the validation seeds is "
+    "declared within the tolerance of the target when both one-sided t-tests reject at "
+    "5 %, with the campaign's fresh-seed variance pooled with the seeds' own (the 90 % "
+    "interval of the mean inside target ± tolerance).  'Not shown' means the seeds "
+    "cannot tell, not that the goal is missed; the seeds the test's power needs say how "
+    "many would.  The refit adds the validation runs to the design runs and refits each "
+    "surface's terms: its prediction at the pick and fresh-seed interval.")
+
+
+def _equivalence_columns(response, entry):
+    """The TOST verdict of one response, the seeds its power needs, and the refit."""
+    refit = entry.get("refit")
+    columns = {} if not refit else {
+        "refit with these seeds": f"{fmt(response, refit['predicted'])} ("
+        + " .. ".join(fmt(response, v) for v in refit["interval"]) + ")"}
+    test = entry.get("equivalence")
+    if not test:
+        return columns
+    verdict = "shown" if test["equivalent"] else "not shown"
+    return columns | {"equivalence (TOST)": f"{verdict} (p {test['p']:.2g}, {test['n']} seeds, "
+                                  f"df {test['df']:.3g})",
+            f"{100 * (1 - 2 * test['alpha']):g} % CI of the mean": " .. ".join(
+                fmt(response, v) for v in test["interval"]),
+            "seeds the test's power needs": entry.get("replicates_for_power") or "-"}
+
+
+def _extremes_parts(validation):
+    """The family's two extremes validated beside the pick, paired on the seeds."""
+    extremes = validation.get("extremes") or {}
+    if not extremes:
+        return []
+    rows = []
+    for end, entry in extremes.items():
+        row = {"member": f"{end} end of {entry['varied']}"}
+        for response, mean in entry["mean"].items():
+            difference = entry["difference_to_pick"][response]
+            row[f"{response} mean"] = fmt(response, mean)
+            row[f"{response} − pick"] = fmt(response, difference)
+        rows.append(row)
+    return ["<h3>The solution family's extremes, validated</h3>",
+            "<p>Each extreme on the pick's first seeds (the same packings, so the "
+            "difference to the pick is what the free factors change, not packing "
+            "scatter).</p>", _table(pd.DataFrame(rows))]
 
 
 def _validation_section(validation):
@@ -559,18 +699,11 @@ def _validation_section(validation):
             row["mean in it"] = _yes_no(entry["mean_inside_mean_interval"])
         if entry.get("target_inside_observed_ci") is not None:
             row["target in the seeds' CI"] = _yes_no(entry["target_inside_observed_ci"])
-        if entry.get("replicates_for_tolerance"):
-            row["seeds the tolerance needs"] = entry["replicates_for_tolerance"]
+        row |= _equivalence_columns(response, entry)
         rows.append(row)
     parts.append(_table(pd.DataFrame(rows)))
-    parts.append("<p>The prediction interval is for one fresh seed from the surface's "
-                 "residuals; the interval of a mean of fresh seeds uses the scatter of the "
-                 "centre runs (each on its own packing), since the factorial and axial runs "
-                 "share one packing. <i>Seeds the tolerance needs</i>: how many fresh seeds "
-                 "make that scatter's share of the mean's 95 % interval fit within the "
-                 "tolerance; with fewer, a miss of the tolerance can be packing noise, and "
-                 "<i>target in the seeds' CI</i> says whether these seeds can tell the "
-                 "model's mean from the target at all.</p>")
+    parts.append(f"<p>{_e(EQUIVALENCE_NOTE)}</p>")
+    parts += _extremes_parts(validation)
     if validation["failed_runs"]:
         parts += ["<p class='bad'>Failed validation runs:</p><ul>"]
         parts += [f"<li>seed {f['seed']} (exit {f['exit_code']}): {_e(f['reason'])}</li>"

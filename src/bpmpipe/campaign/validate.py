@@ -16,25 +16,32 @@
     Per seed, whether the observation lies in the prediction interval;
     ``mean_inside_interval`` the same for the mean.
 ``tolerance``, ``within_tolerance``
-    The acceptance bound on |relative_error| from the config, and whether it holds.
+    The bound on |relative_error| from the config, and whether the point estimate is
+    inside it (shown; the acceptance is ``equivalent``).
+``equivalence``, ``equivalent``
+    The acceptance: TOST of |mean - target| < tolerance x target
+    (:func:`bpmpipe.rsm.equivalence.tost`) with the fresh-seed variance of the surface
+    (s_0 on df_0, :func:`bpmpipe.rsm.packing.fresh_seed_scatter`) pooled with the
+    validation seeds', at level ``alpha`` per side; ``equivalent`` is its verdict.
 ``mean_interval``, ``mean_inside_mean_interval``
     The prediction interval for the mean of as many fresh seeds as were observed, and
-    whether the observed mean lies in it: the fair check of the mean against the
-    surface.  The factorial and axial runs share one packing (common random numbers),
-    so the surface's residual variance holds little packing scatter; a fresh seed's
-    scatter is the pure error of the centre runs, each on its own seed (s_pe with
-    df_pe degrees of freedom):  y0 +/- t(df_pe) sqrt(s_pe^2 / n + x0' C x0), C the
-    coefficient covariance (Montgomery, Peck & Vining 2012, section 3.5, with the new
-    error's variance s_pe^2 / n).  None with a transformed surface or no replicates.
+    whether the observed mean lies in it: y0 +/- t(df_0) sqrt(s_0^2 / n + x0' C x0), C
+    the coefficient covariance (Montgomery, Peck & Vining 2012, section 3.5, with the
+    new error's variance s_0^2 / n).  None with a transformed surface.
 ``observed_sd``, ``observed_mean_ci``, ``target_inside_observed_ci``
     Sample standard deviation of the seeds, the t confidence interval of their mean
     (coverage ``level``, n - 1 degrees of freedom; needs two seeds), and whether the
     target lies in it: if it does, these seeds cannot tell the model's mean from the
     target, whatever ``within_tolerance`` says.
-``replicates_for_tolerance``
-    Fresh seeds a validation needs for t(df_pe) s_pe / sqrt(n) to be at most
-    ``tolerance`` x target, i.e. for the packing scatter of the mean alone to fit in
-    the tolerance at coverage ``level``: ceil((t s_pe / (tolerance target))^2).
+``replicates_for_power``
+    Fewest fresh seeds whose TOST declares equivalence with probability ``power`` when
+    the model's mean is on target (:func:`bpmpipe.rsm.equivalence.replicates_for_power`).
+
+``refit``
+    The surface's terms refitted with the packing model on the design runs plus the
+    validation runs: ``runs``, ``predicted`` and ``interval`` at the pick (one fresh
+    seed), ``seed_sd``, ``within_seed_sd``, ``fresh_seed_df``.  None without the
+    dataset.
 
 Failed validation runs are listed under ``failed_runs`` with the reason.  When the
 targets were not reachable there are no validation runs; ``validated`` is false and
@@ -47,17 +54,21 @@ import numpy as np
 from scipy import stats
 
 from bpmpipe.campaign.collect import STATUS_DONE
+from bpmpipe.campaign.fit import response_data
 from bpmpipe.campaign.layout import RESPONSES
-from bpmpipe.campaign.optimize import read_optimum
+from bpmpipe.campaign.optimize import planned_extreme_runs, read_optimum
 from bpmpipe.data.runfile import read_run, run_parameters
 from bpmpipe.errors import InputError
+from bpmpipe.rsm.equivalence import DEFAULT_ALPHA, DEFAULT_POWER, replicates_for_power, tost
+from bpmpipe.rsm.packing import fit_with_packings, fresh_seed_scatter
 from bpmpipe.rsm.terms import model_matrix
 
 #: relative tolerance of the check that a validation run was made at the pick
 PARAMETER_RTOL = 1e-9
 
 
-def validation_summary(optimum_path, runs, tolerances, models=None):
+def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEFAULT_ALPHA,
+                       power=DEFAULT_POWER, extreme_runs=(), dataset=None):
     """Compare the validation runs with the prediction at the optimum.
 
     Parameters
@@ -69,7 +80,18 @@ def validation_summary(optimum_path, runs, tolerances, models=None):
     tolerances : Mapping[str, float]
         Response name -> acceptance bound on |mean / target - 1|.
     models : Mapping[str, ResponseSurface], optional
-        The fitted surfaces, for the interval of the mean and the replicates needed.
+        The fitted surfaces, for the interval of the mean, the pooled seed variance of
+        the equivalence test and the seeds its power needs.
+    alpha : float
+        Level of each one-sided test of the TOST.
+    power : float
+        Power the number of seeds is sized for (``replicates_for_power``).
+    extreme_runs : Sequence[str]
+        Run files of the family's two extremes, in the order of
+        :func:`bpmpipe.campaign.optimize.planned_extreme_runs`.
+    dataset : xarray.Dataset, optional
+        The campaign dataset: the surfaces are refitted with the validation runs added
+        (``refit`` per response; needs ``models``).
 
     Returns
     -------
@@ -116,7 +138,9 @@ def validation_summary(optimum_path, runs, tolerances, models=None):
         relative_error = None if mean is None or target is None else mean / target - 1.0
         responses[response] = {
             **_scatter_checks(models.get(response) if models else None, optimum, values,
-                              target, tolerance),
+                              target, tolerance, alpha, power),
+            "refit": (None if dataset is None or not models or not values else
+                      _refit(dataset, models[response], optimum, values)),
             "target": target,
             "predicted": prediction["mean"],
             "interval": [low, high],
@@ -134,10 +158,80 @@ def validation_summary(optimum_path, runs, tolerances, models=None):
                                  else bool(abs(relative_error) <= tolerance)),
         }
     return {"validated": True, "pick": optimum["pick"], "seeds": sorted(int(s) for s in runs),
-            "failed_runs": failed, "responses": responses}
+            "failed_runs": failed, "responses": responses,
+            "plan": optimum.get("validation_plan"),
+            "extremes": _extremes(optimum_path, optimum, extreme_runs, observed)}
 
 
-def _scatter_checks(surface, optimum, values, target, tolerance):
+def _refit(dataset, surface, optimum, values):
+    """The surface's terms refitted with the validation runs added (packing model).
+
+    Each validation run is one more run at the pick on a packing of its own, so it adds
+    to the seed-to-seed information of the centre runs: the refit gives the prediction
+    at the pick, its fresh-seed interval and the variance components with them.
+    """
+    coded, observed, _excluded = response_data(dataset, surface.response)
+    seed_of = dict(zip(dataset["run"].to_numpy().astype(str),
+                       dataset["seed"].to_numpy().astype(np.int64), strict=True))
+    seeds = [seed_of[run] for run in coded.index] + [int(seed) for seed in values]
+    pick = np.array([[optimum["pick"]["coded"][name] for name in surface.factors]])
+    x = np.vstack([coded[list(surface.factors)].to_numpy(dtype=float),
+                   np.repeat(pick, len(values), axis=0)])
+    z = surface.transform.forward(np.concatenate([observed, list(values.values())]))
+    packed = fit_with_packings(model_matrix(x, surface.terms), z, np.array(seeds))
+    mean, half = packed.interval(model_matrix(pick, surface.terms), optimum["level"])
+    centre, width = float(mean[0, 0]), float(half[0, 0])
+    inverse = surface.transform.inverse
+    return {"runs": len(seeds), "predicted": float(inverse(np.array([centre]))[0]),
+            "interval": [float(inverse(np.array([centre - width]))[0]),
+                         float(inverse(np.array([centre + width]))[0])],
+            "seed_sd": float(np.sqrt(packed.seed_variance[0])),
+            "within_seed_sd": float(np.sqrt(packed.within_variance[0])),
+            "fresh_seed_df": float(packed.fresh_df[0])}
+
+
+def _extremes(optimum_path, optimum, extreme_runs, pick_observed):
+    """Observed responses of the family's two extremes beside the pick's, seed by seed.
+
+    ``difference_to_pick`` is the mean over the shared seeds of (extreme - pick): paired
+    on the packing, so the packing scatter cancels and what is left is what the free
+    factors change.
+    """
+    planned = planned_extreme_runs(optimum_path)
+    if len(planned) != len(extreme_runs):
+        raise InputError("extreme runs", list(extreme_runs),
+                         f"{len(planned)} files, one per (end, seed) of the plan: {planned}")
+    members = {member["end"]: member for member in optimum.get("extremes", [])}
+    out = {end: {"varied": member["varied"], "natural": member["natural"],
+                 "predicted": member["predicted"],
+                 "observed": {response: {} for response in RESPONSES}}
+           for end, member in members.items() if any(e == end for e, _ in planned)}
+    for (end, seed), path in zip(planned, extreme_runs, strict=True):
+        ds = read_run(path)
+        params = run_parameters(ds)
+        for name, value in members[end]["natural"].items():
+            if not math.isclose(float(params[name]), float(value), rel_tol=PARAMETER_RTOL):
+                raise InputError(f"extreme run {end} on seed {seed}", path,
+                                 f"a run at that member; it has {name} = {params[name]!r}, "
+                                 f"the member {value!r} (a stale file: delete it and rerun)")
+        if ds.attrs.get("status", STATUS_DONE) != STATUS_DONE:
+            continue
+        for response, variable in RESPONSES.items():
+            value = float(ds[variable]) if variable in ds else math.nan
+            if math.isfinite(value):
+                out[end]["observed"][response][str(seed)] = value
+    for entry in out.values():
+        entry["mean"], entry["difference_to_pick"] = {}, {}
+        for response, values in entry["observed"].items():
+            entry["mean"][response] = float(np.mean(list(values.values()))) if values else None
+            shared = [int(s) for s in values if int(s) in pick_observed[response]]
+            entry["difference_to_pick"][response] = (
+                float(np.mean([values[str(s)] - pick_observed[response][s] for s in shared]))
+                if shared else None)
+    return out
+
+
+def _scatter_checks(surface, optimum, values, target, tolerance, alpha, power):
     """The checks that account for packing scatter (see the module docstring)."""
     level = optimum["level"]
     quantile = 0.5 + 0.5 * level
@@ -145,7 +239,7 @@ def _scatter_checks(surface, optimum, values, target, tolerance):
     n = len(observed)
     out = {"mean_interval": None, "mean_inside_mean_interval": None, "observed_sd": None,
            "observed_mean_ci": None, "target_inside_observed_ci": None,
-           "replicates_for_tolerance": None}
+           "replicates_for_power": None, "equivalence": None, "equivalent": None}
     if n >= 2:
         sd = float(observed.std(ddof=1))
         half = float(stats.t.ppf(quantile, n - 1)) * sd / math.sqrt(n)
@@ -153,11 +247,13 @@ def _scatter_checks(surface, optimum, values, target, tolerance):
         out |= {"observed_sd": sd, "observed_mean_ci": [mean - half, mean + half]}
         if target is not None:
             out["target_inside_observed_ci"] = bool(mean - half <= target <= mean + half)
-    if surface is None or surface.transform.name != "none":
-        return out
-    scatter = surface.statistics.get("pure_error_sd")
-    df = surface.statistics.get("pure_error_df", 0)
-    if scatter is None or not math.isfinite(scatter) or df < 1:
+    scatter, df = fresh_seed_scatter(surface)
+    if target is not None and tolerance and n >= 1 and (scatter is not None or n >= 2):
+        out["equivalence"] = tost(observed, target, tolerance * abs(target),
+                                  prior_variance=None if scatter is None else scatter**2,
+                                  prior_df=df, alpha=alpha)
+        out["equivalent"] = out["equivalence"]["equivalent"]
+    if scatter is None:
         return out
     t = float(stats.t.ppf(quantile, df))
     coded = np.array([[optimum["pick"]["coded"][name] for name in surface.factors]])
@@ -169,6 +265,6 @@ def _scatter_checks(surface, optimum, values, target, tolerance):
         out["mean_interval"] = [centre - half, centre + half]
         out["mean_inside_mean_interval"] = bool(abs(observed.mean() - centre) <= half)
     if target is not None and tolerance:
-        out["replicates_for_tolerance"] = max(
-            1, math.ceil((t * scatter / (tolerance * target)) ** 2))
+        out["replicates_for_power"] = replicates_for_power(
+            tolerance * abs(target), scatter, prior_df=df, power=power, alpha=alpha)
     return out

@@ -77,8 +77,11 @@ def register(subparsers):
     p.add_argument("--center-points", type=int, default=6, metavar="N",
                    help="centre replicates (default 6)")
     p.add_argument("--base-seed", type=int, default=1, metavar="S",
-                   help="packing seed of the factorial and axial runs; centre replicate j "
-                        "uses S + j (default 1)")
+                   help="packing seed of the factorial core (default 1)")
+    p.add_argument("--blocks", type=int, default=1, metavar="B",
+                   help="packings carrying the factorial and axial runs, each with a centre "
+                        "run: factorial core on S, axial pairs spread over S+1..S+B-1; the "
+                        "other centre runs on fresh seeds (default 1)")
     p.add_argument("--shared-centre-seed", action="store_true",
                    help="put the centre replicates on the base seed too (no pure error)")
 
@@ -149,6 +152,29 @@ def register(subparsers):
                    help="lab target: ucs=<Pa>, young=<Pa>, poisson=<1>; repeatable")
     p.add_argument("--weight", action="append", type=_response_value(float), default=[],
                    metavar="RESPONSE=W", help="weight of a target (default 1)")
+    p.add_argument("--target-sd", action="append", type=_response_value(float), default=[],
+                   metavar="RESPONSE=SD",
+                   help="lab sd of a target: its residual is scaled by it, a miss by more is "
+                        "a conflict (default: relative errors, no conflict test)")
+    p.add_argument("--diagnostic", action="append", type=_set_pair, default=[],
+                   metavar="FEATURE=VALUE",
+                   help="a lab feature not fitted, recorded in the split for the gap "
+                        "diagnosis; repeatable")
+    p.add_argument("--validation-tolerance", action="append", type=_response_value(float),
+                   default=[], metavar="RESPONSE=T",
+                   help="equivalence margin / target of the validation, e.g. ucs=0.05")
+    p.add_argument("--replicates", default=None, metavar="N|power",
+                   help="validation seeds of the pick: a number, or `power` (the fewest "
+                        "whose equivalence test has --power); none: no validation plan")
+    p.add_argument("--validation-seeds", nargs="*", type=int, default=[], metavar="S",
+                   help="the fresh seeds reserved for validation, in order")
+    p.add_argument("--power", type=float, default=0.8, metavar="P",
+                   help="power the validation is sized for (default 0.8)")
+    p.add_argument("--alpha", type=float, default=0.05, metavar="A",
+                   help="level of each one-sided test of the equivalence test (default 0.05)")
+    p.add_argument("--extreme-replicates", type=int, default=0, metavar="N",
+                   help="validation seeds of each of the family's two extremes (default 0: "
+                        "not validated)")
     p.add_argument("--rule", default="closest-to-centre",
                    help="choice among the family: closest-to-centre, min-<factor>, "
                         "max-<factor> (default closest-to-centre)")
@@ -173,10 +199,20 @@ def register(subparsers):
                         "reachable)")
     p.add_argument("--runs", nargs="*", default=[], metavar="FILE",
                    help="the validation run of each seed of --seeds, in the same order")
+    p.add_argument("--dataset", metavar="FILE",
+                   help="campaign dataset (campaign.nc): refit the surfaces with the "
+                        "validation runs added")
+    p.add_argument("--extreme-runs", nargs="*", default=[], metavar="FILE",
+                   help="the validation runs of the family's two extremes, in the order of "
+                        "the plan in optimum.json (low then high, each over its seeds)")
     p.add_argument("--out", required=True, metavar="FILE", help="validation.json to write")
     p.add_argument("--tolerance", action="append", type=_response_value(float), default=[],
                    metavar="RESPONSE=T",
                    help="acceptance bound on |mean / target - 1|, e.g. ucs=0.05")
+    p.add_argument("--alpha", type=float, default=0.05, metavar="A",
+                   help="level of each one-sided test of the equivalence test (default 0.05)")
+    p.add_argument("--power", type=float, default=0.8, metavar="P",
+                   help="power the number of validation seeds is sized for (default 0.8)")
 
     p = command("report", "write the self-contained HTML report (report.html)", cmd_report,
                 description="Write the report.  --inputs are exactly the files it reads "
@@ -198,6 +234,24 @@ def register(subparsers):
     p = stage("status", "how much of a campaign is done, what failed, what remains",
               cmd_status)
     p.add_argument("--json", action="store_true", help="print one JSON object")
+
+    p = command("init", "write a campaign config for a rock from its lab data", cmd_init,
+                description="Write a commented campaign config (merged over "
+                            "config/config.yaml) whose factor ranges are centred on the lab "
+                            "targets by the model's measured scaling (UCS ~ k1 sigma_c, "
+                            "E ~ k2 E_bar; bpmpipe.campaign.rockconfig).  UCS and E are the "
+                            "targets; every other lab feature is diagnostic.  Run it with "
+                            "`python -m bpmpipe.campaign run --configfile OUT`.")
+    p.add_argument("--lab", required=True, metavar="FILE",
+                   help="lab data set (format bpmpipe-lab/1, e.g. config/lab/lac_du_bonnet.yaml)")
+    p.add_argument("--out", required=True, metavar="FILE", help="campaign config to write")
+    p.add_argument("--name", metavar="NAME", help="campaign name (default: from the rock)")
+    p.add_argument("--size", choices=("default", "ci"), default="default",
+                   help="specimen size of the scaling; ci also writes the CI size's settings "
+                        "(run with --workflow-profile profiles/ci)")
+    p.add_argument("--scaling", type=_scaling, metavar="K1,K2",
+                   help="UCS/sigma_c and E/E_bar instead of the measured ones of --size")
+    p.add_argument("--force", action="store_true", help="overwrite OUT")
 
     p = command("run", "run the campaign (Snakemake), one at a time in this folder",
                 cmd_run, description=launch.__doc__)
@@ -230,7 +284,8 @@ def cmd_design(args):
         raise InputError("--factor", [name for name, _ in args.factor], "each factor once")
     table = design_table(factors, fraction=args.fraction, alpha=args.alpha, levels=args.levels,
                          center_points=args.center_points, base_seed=args.base_seed,
-                         centre_replicate_seeds=not args.shared_centre_seed)
+                         centre_replicate_seeds=not args.shared_centre_seed,
+                         blocks=args.blocks)
     write_design(table, args.out)
     print(f"design: {len(table)} runs -> {args.out}", file=sys.stderr)
     return 0
@@ -320,10 +375,20 @@ def cmd_optimize(args):
     """Write ``optimum.json`` and ``family.csv``."""
     from bpmpipe.campaign.optimize import optimize_campaign, write_optimum
 
+    plan = None
+    if args.replicates is not None:
+        replicates = args.replicates if args.replicates == "power" else _whole(
+            "--replicates", args.replicates)
+        plan = {"tolerances": dict(args.validation_tolerance), "replicates": replicates,
+                "seeds": args.validation_seeds, "power": args.power, "alpha": args.alpha,
+                "extremes": args.extreme_replicates > 0,
+                "extreme_replicates": args.extreme_replicates}
     record = optimize_campaign(args.models, args.design, targets=dict(args.target),
-                               weights=dict(args.weight), rule=args.rule, search=args.search,
+                               weights=dict(args.weight), target_sd=dict(args.target_sd),
+                               diagnostic={k: float(v) for k, v in args.diagnostic},
+                               rule=args.rule, search=args.search,
                                tolerance=args.tolerance, starts=args.starts, seed=args.seed,
-                               level=args.level)
+                               level=args.level, plan=plan)
     write_optimum(record, args.family, args.out)
     print(f"optimize: {record['message']}", file=sys.stderr)
     return 0
@@ -339,14 +404,23 @@ def cmd_validate(args):
                          f"one run file per seed of --seeds ({len(args.seeds)} distinct)")
     runs = dict(zip(args.seeds, args.runs, strict=True))
     models = read_models(args.models)
-    summary = validation_summary(args.optimum, runs, dict(args.tolerance), models)
+    dataset = None
+    if args.dataset:
+        from bpmpipe.campaign.collect import read_dataset
+
+        dataset = read_dataset(args.dataset)
+    summary = validation_summary(args.optimum, runs, dict(args.tolerance), models,
+                                 alpha=args.alpha, power=args.power,
+                                 extreme_runs=args.extreme_runs, dataset=dataset)
     write_text_atomic(args.out, json.dumps(summary, indent=2) + "\n")
     if not summary["validated"]:
         print(f"validate: not validated: {summary['reason']}", file=sys.stderr)
     for response, entry in summary["responses"].items():
         print(f"validate {response}: predicted {entry['predicted']:.4g}, mean "
               f"{entry['mean']}, relative error to target {entry['relative_error']}, "
-              f"within tolerance {entry['within_tolerance']}", file=sys.stderr)
+              f"within tolerance {entry['within_tolerance']}, equivalence (TOST) "
+              f"{entry['equivalent']}, seeds its power needs {entry['replicates_for_power']}",
+              file=sys.stderr)
     return 0
 
 
@@ -365,6 +439,27 @@ def cmd_report(args):
     write_report(layout, args.seeds, args.out)
     print(f"report: {args.out}", file=sys.stderr)
     return 0
+
+
+def cmd_init(args):
+    """Write a campaign config for the rock of ``--lab``."""
+    from bpmpipe.campaign.rockconfig import write_rock_config
+
+    write_rock_config(args.lab, args.out, force=args.force, name=args.name, size=args.size,
+                      scaling=args.scaling)
+    print(f"init: campaign config -> {args.out}; run it with "
+          f"`python -m bpmpipe.campaign run --configfile {args.out}`"
+          + (" --workflow-profile profiles/ci" if args.size == "ci" else ""), file=sys.stderr)
+    return 0
+
+
+def _scaling(text):
+    """``K1,K2`` of ``--scaling``."""
+    try:
+        k1, k2 = (float(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected K1,K2 (two numbers), got {text!r}") from None
+    return k1, k2
 
 
 def cmd_run(args):
@@ -404,6 +499,17 @@ def _set_pair(text):
         raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
     key, value = text.split("=", 1)
     return key.strip(), value.strip()
+
+
+def _whole(option, text):
+    """A whole number >= 1 given as text, or :class:`InputError` naming the option."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise InputError(option, text, "a whole number >= 1 or `power`")
+    return value
 
 
 def _factor_range(text):
