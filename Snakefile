@@ -33,7 +33,12 @@ from bpmpipe.campaign.layout import (
     SENSITIVITY_FIGURES,
     CampaignLayout,
 )
-from bpmpipe.campaign.optimize import validation_settings
+from bpmpipe.campaign.optimize import (
+    extreme_settings,
+    planned_extreme_runs,
+    planned_seeds,
+    validation_settings,
+)
 from bpmpipe.campaign.report import report_inputs
 from bpmpipe.campaign.simulate import bpmpipe_executable, set_arguments
 from bpmpipe.data.provenance import git_commit

@@ -17,7 +17,7 @@
 # (or give --default-resources / --set-resources: they replace these keys).
 #
 # Settings measured on this machine class (docs/slurm.md):
-# - rules with an `mpi` resource (simulate, validation_run) are submitted as
+# - rules with an `mpi` resource (simulate, validation_run, validation_extreme_run) go as
 #   `sbatch --ntasks={tasks}` with tasks = run.ranks, and their command starts MPI itself
 #   (`bpmpipe simulate` runs `{mpi} -n {tasks} bpmpipe ucs`).  The plugin refuses an
 #   `mpi` job of 1 task, so with run.ranks = 1 the rules carry no `mpi` resource and a
@@ -49,6 +49,8 @@ set-resources:
   simulate:
     cpus_per_task: 1
   validation_run:
+    cpus_per_task: 1
+  validation_extreme_run:
     cpus_per_task: 1
   specimen:
     cpus_per_task: 1

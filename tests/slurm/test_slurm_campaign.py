@@ -22,7 +22,8 @@ command that starts and resumes it, in this order:
 5. one run of the campaign with `run.ranks: 1` (the default), in its own folder: a
    one-task job without the `mpi` resource, which the plugin would refuse.
 
-Checked: the campaign completes; every run file (design and validation runs) records
+Checked: the campaign completes; every run file (design, validation and the solution
+family's extreme runs) records
 the SLURM job that made it and ``ranks`` (COMM_WORLD.size) = the job's tasks = 2; the
 runs that had finished before the SIGINT were not submitted again (same SLURM job id);
 no job of the campaign is left in the queue; and every curve and break variable of every
@@ -253,9 +254,12 @@ def test_every_run_was_a_slurm_job_of_its_tasks_and_finished_runs_were_kept(camp
     status = campaign_status(layout.root)
     assert status["complete"], status
     assert status["runs"]["design"]["done"] == 29
-    runs = sorted((layout.root / "runs").glob("*.nc")) + sorted(
-        (layout.root / "validation").glob("*.nc"))
-    assert len(runs) == 29 + status["runs"]["validation"]["total"]
+    validation = sorted((layout.root / "validation").glob("s*.nc"))
+    extremes = sorted((layout.root / "validation").glob("extreme_*.nc"))
+    assert len(validation) == status["runs"]["validation"]["total"]
+    assert extremes, "no run at the solution family's extremes"
+    runs = sorted((layout.root / "runs").glob("*.nc")) + validation + extremes
+    assert len(runs) == 29 + len(validation) + len(extremes)
     job_ids = set()
     for path in runs:
         with xr.open_dataset(path) as ds:

@@ -25,14 +25,15 @@ def design_run_settings(wildcards):
 
 
 def planned_validation_seeds(wildcards):
-    """The validation seeds if the targets were reachable, else none (after the checkpoint)."""
+    """The validation seeds of optimum.json's plan (after the checkpoint; none if the
+    targets were not reachable)."""
+    return planned_seeds(checkpoints.optimize.get().output.optimum)
+
+
+def planned_extremes(wildcards):
+    """The extreme members' run files of optimum.json's plan (after the checkpoint)."""
     optimum = checkpoints.optimize.get().output.optimum
-    return VALIDATION_SEEDS if validation_settings(optimum) else []
-
-
-def validation_runs(wildcards):
-    """The validation run files (after the checkpoint; none if the targets were not reachable)."""
-    return [L.validation_run(seed) for seed in planned_validation_seeds(wildcards)]
+    return [L.extreme_run(end, seed) for end, seed in planned_extreme_runs(optimum)]
 
 
 # The files the report reads (bpmpipe.campaign.report.report_inputs): those known before

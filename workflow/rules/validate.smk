@@ -5,13 +5,6 @@
 # run (see simulate.smk: threads = ranks).
 
 
-from bpmpipe.campaign.optimize import extreme_settings, planned_extreme_runs, planned_seeds
-
-# The plan is read from optimum.json once the checkpoint has run (lambdas, not functions:
-# `snakemake --lint` wants a rule file without function definitions).
-PLANNED_SEEDS = lambda wildcards: planned_seeds(checkpoints.optimize.get().output.optimum)
-
-
 # lint: software is the bpmpipe environment (common.smk)
 rule validation_run:
     input:
@@ -51,16 +44,16 @@ rule validation_extreme_run:
         settings=lambda wildcards, input: quoted(
             set_arguments(extreme_settings(input.optimum, wildcards.end))
         ),
+        launcher=MPI_LAUNCHER,
     threads: RANKS
     resources:
-        mpi=MPI_LAUNCHER,
-        tasks=RANKS,
+        **MPI_JOB,
     log:
         L.log("validation", "extreme_{end}_s{seed}"),
     shell:
         "python -m bpmpipe.campaign simulate --config {input.config}"
         " --specimen {input.specimen} --seed {wildcards.seed} {params.settings}"
-        " --out {output} --ranks {resources.tasks} --mpi-launcher {resources.mpi}"
+        " --out {output} --ranks {resources.tasks} --mpi-launcher {params.launcher}"
         " --label extreme-{wildcards.end}-s{wildcards.seed} > {log} 2>&1"
 
 
@@ -70,15 +63,14 @@ rule validate:
         optimum=L.optimum,
         models=[L.model(response) for response in RESPONSES],
         dataset=L.dataset,
-        runs=lambda wildcards: [L.validation_run(seed) for seed in PLANNED_SEEDS(wildcards)],
-        extremes=lambda wildcards: [
-            L.extreme_run(end, seed)
-            for end, seed in planned_extreme_runs(checkpoints.optimize.get().output.optimum)
+        runs=lambda wildcards: [
+            L.validation_run(seed) for seed in planned_validation_seeds(wildcards)
         ],
+        extremes=planned_extremes,
     output:
         report(L.validation, caption="../report/validation.rst", category="Validation"),
     params:
-        seeds=lambda wildcards: quoted(PLANNED_SEEDS(wildcards)),
+        seeds=lambda wildcards: quoted(planned_validation_seeds(wildcards)),
         args=quoted(
             [f"--tolerance={r}={t!r}" for r, t in CAMPAIGN.validation["tolerance"].items()]
             + [
