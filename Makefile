@@ -32,9 +32,11 @@ $(STAMP): pyproject.toml
 # folder is refused; after a kill the same command resumes, with no `snakemake --unlock`
 CAMPAIGN_RUN := $(BIN)/python -m bpmpipe.campaign run
 
-# the default calibration campaign (profiles/default): results/lac_du_bonnet/report.html
+# the default calibration campaign (profiles/default): results/lac_du_bonnet/report.html;
+# CONFIG=config/my_rock.yaml runs another rock's (written by `bpmpipe init --lab ...`)
+CONFIG ?=
 run: setup
-	$(CAMPAIGN_RUN)
+	$(CAMPAIGN_RUN) $(if $(CONFIG),--configfile $(CONFIG))
 
 # the tiny campaign of the CI profile, the whole DAG in a few minutes
 run-ci: setup
