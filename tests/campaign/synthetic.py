@@ -67,7 +67,7 @@ def write_synthetic_run(path, campaign, settings, seed, rng):
     responses = {"ucs_pa": ucs, "young_pa": young, "young_secant_pa": 0.98 * young,
                  "poisson": poisson, "strain_at_peak": peak, "breaks_tension": 10,
                  "breaks_shear": 3, "particles": 500, "bonds": 1100, "steps": 1000,
-                 "wall_s": 1.5, "timestep_s": 1e-7}
+                 "wall_s": 1.5, "timestep_s": 1e-7, "toe_fraction": 0.0}
     breaks = {"step": np.zeros(0, dtype=np.int64), "mode": np.zeros(0, dtype=np.int8),
               "gid_a": np.zeros(0, dtype=np.int64), "gid_b": np.zeros(0, dtype=np.int64),
               "position": np.zeros((0, 3))}

@@ -49,6 +49,8 @@ def test_every_variable_has_units_and_long_name(collected):
     assert ds["ucs_pa"].attrs["units"] == "Pa"
     assert ds["bond.friction_angle"].attrs["units"] == "deg"
     assert ds["curve_axial_stress"].attrs["units"] == "Pa"
+    # a comparable curve feature (bpmpipe.lab.comparable) is a response of the dataset
+    assert ds["toe_fraction"].attrs["long_name"].startswith("strain intercept")
 
 
 def test_provenance_is_kept_per_run(collected):

@@ -12,6 +12,7 @@ import xarray as xr
 from bpmpipe.data.atomic import atomic_path
 from bpmpipe.data.netcdf import check_format, load_netcdf, netcdf_attrs
 from bpmpipe.errors import FileInputError
+from bpmpipe.lab.comparable import FEATURES as COMPARABLE_FEATURES
 
 #: what errors about a run file call it
 RUN_FILE = "run file"
@@ -77,6 +78,10 @@ RESPONSE_META = {
     "residual_pa": ("Pa", "residual strength (post-peak plateau); NaN without a plateau"),
     "sigma_ci_breaks_pa": ("Pa", "stress at which bond breaks reach 1% of those at peak"),
 }
+# the comparable curve features (the one list the lab and the model are compared on), so
+# that a campaign's dataset carries every one the runs report
+RESPONSE_META.update({feature.name: (feature.unit, feature.definition)
+                      for feature in COMPARABLE_FEATURES if feature.name not in RESPONSE_META})
 
 
 def _attr(value):
