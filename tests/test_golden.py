@@ -30,22 +30,22 @@ DISC = [("specimen.shape", "disc"), ("specimen.resolution", 8), ("specimen.seed"
         ("test.progress_every", 0)]
 
 UCS = {
-    "ucs_pa": 69343751.51320292,
-    "young_pa": 29009264688.13838,
-    "young_secant_pa": 28581002273.663918,
-    "poisson": 0.210278009159461,
-    "strain_at_peak": 0.0027004804615179054,
-    "breaks_tension": 64,
-    "breaks_shear": 8,
+    "ucs_pa": 69236011.9060912,
+    "young_pa": 29014641690.307487,
+    "young_secant_pa": 28583766197.937725,
+    "poisson": 0.21010579358946638,
+    "strain_at_peak": 0.002700480427564222,
+    "breaks_tension": 60,
+    "breaks_shear": 6,
     "particles": 348,
     "bonds": 749,
     "steps": 5240,
-    "timestep_s": 3.466901606354764e-07,
+    "timestep_s": 3.4669015597648925e-07,
 }
 
 BTS = {
-    "bts_pa": 30888554.854449663,
-    "peak_load_n": 60649.535631715255,
+    "bts_pa": 30894606.15763505,
+    "peak_load_n": 60661.41733773517,
     "diametral_strain_at_peak": 0.0030474491122262073,
     "jaw_balls": 17,
     "breaks_tension": 28,
@@ -57,19 +57,19 @@ BTS = {
 }
 
 TRIAXIAL_10MPA = {
-    "sigma1_peak_pa": 149075982.50455138,
-    "deviator_peak_pa": 139075982.50455138,
-    "young_pa": 30941290092.57485,
-    "poisson": 0.243325467449915,
-    "strain_at_peak": 0.004744967920236822,
-    "confining_max_error": 0.020230268171969046,
-    "breaks_tension": 121,
-    "breaks_shear": 15,
+    "sigma1_peak_pa": 148691889.57885948,
+    "deviator_peak_pa": 138691889.57885948,
+    "young_pa": 30944357182.130882,
+    "poisson": 0.24330623221300193,
+    "strain_at_peak": 0.004744968414152046,
+    "confining_max_error": 0.014483045961544816,
+    "breaks_tension": 117,
+    "breaks_shear": 18,
     "consolidation_steps": 880,
     "particles": 348,
     "bonds": 749,
-    "steps": 8400,
-    "timestep_s": 2.9960200559056686e-07,
+    "steps": 8440,
+    "timestep_s": 2.996020021166757e-07,
 }
 
 

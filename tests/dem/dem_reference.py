@@ -3,11 +3,17 @@
 contact point, linear contact with Coulomb limit, linear parallel bond with its
 strength, and the resultant forces and moments about each centre.
 
-A bonded pair's tangential increment is the displacement, over the last step, of the
-material point of B at the contact relative to A's: the centres moved by v dt and each
-sphere turned by omega dt (an exact rotation here, scipy's); its normal force is
-k_n A (gap - rest gap).  An unbonded contact's increment is the relative velocity of the
-contact point times dt.
+A bond is total (hyperelastic) in the positions and in each end's rotation since
+bonding (quaternions ``orient_i`` / ``orient_j``, turned first by the exact rotation
+exp(omega dt) of this step, scipy's): its material points sit at arms R + g0 / 2 along the
+bonding normal turned with each sphere; delta = their separation, delta_s its part normal
+to n, theta = the rotation vector of R_B R_A^T.  F_n = k_n A (gap - g0),
+F_s = -k_s A delta_s, M_t = -k_s J theta . n, M_b = -k_n I theta_b; the shear force acts
+on the centres as F_s (1 - delta . n / d) and its moments have the material arms (the
+gradient of the springs' energy).  The linear contact of a bonded pair takes as its
+tangential increment the displacement, over the last step, of the contact material
+point of B relative to A's: the centres moved by v dt and each sphere turned by omega dt.
+An unbonded contact's increment is the relative velocity of the contact point times dt.
 
 History vectors are carried into the new contact plane by removing their normal
 component and restoring their magnitude, and then turned about n by the pair's mean
@@ -83,7 +89,8 @@ def reference_step(snap, laws, dt):
     """Forces, torques and updated histories of one evaluation of ``snap``.
 
     ``snap`` holds copies of: pos, vel, angvel, radius, gid; bond arrays bi, bj, state,
-    fn, fs, mt, mb, contact_fs, tensile, cohesion, crack_gap, rest_gap; and ``history``, a dict
+    fn, fs, mt, mb, contact_fs, tensile, cohesion, crack_gap, rest_gap, rest_normal,
+    orient_i, orient_j (before this evaluation's turn); and ``history``, a dict
     {(gid_a, gid_b): shear force} of the unbonded contacts' stored shear forces.
     Unbonded contacts are found by brute force over all pairs.
     """
@@ -92,15 +99,16 @@ def reference_step(snap, laws, dt):
     n_p = len(radius)
     force = np.zeros((n_p, 3))
     torque = np.zeros((n_p, 3))
-    out = {k: snap[k].copy() for k in ("state", "fn", "fs", "mt", "mb", "contact_fs")}
+    out = {k: snap[k].copy() for k in ("state", "fn", "fs", "mt", "mb", "contact_fs",
+                                        "orient_i", "orient_j")}
     out["contact_history"] = {}
     breaks = []
 
-    def apply(a, b, f, moment, xc):
+    def apply(a, b, f, xc):
         force[b] += f
         force[a] -= f
-        torque[b] += np.cross(xc - pos[b], f) + moment
-        torque[a] += np.cross(xc - pos[a], -f) - moment
+        torque[b] += np.cross(xc - pos[b], f)
+        torque[a] += np.cross(xc - pos[a], -f)
 
     def contact_stiffness(a, b):
         r = min(radius[a], radius[b])
@@ -114,8 +122,8 @@ def reference_step(snap, laws, dt):
         n, gap, xc, du_n, du_s, dth_t, dth_b, spin = frame(a, b, pos, vel, angvel, radius,
                                                            dt)
         du_s = bond_shear_increment(a, b, pos, vel, angvel, radius, dt, n)
+        dist = float(np.linalg.norm(pos[b] - pos[a]))
         f = np.zeros(3)
-        moment = np.zeros(3)
         if out["state"][k] == BOND_INTACT:
             ra, rb = radius[a], radius[b]
             rbar = laws.radius_multiplier * min(ra, rb)
@@ -125,9 +133,24 @@ def reference_step(snap, laws, dt):
             knb = laws.bond_modulus / (ra + rb)
             ksb = knb / laws.bond_ratio
             fn = knb * area * (gap - snap["rest_gap"][k])
-            fs = carry(snap["fs"][k], n, spin) - ksb * area * du_s
-            mt = snap["mt"][k] - ksb * polar * dth_t
-            mb = carry(snap["mb"][k], n, spin) - knb * inertia * dth_b
+            ends = []
+            for end, name in ((a, "orient_i"), (b, "orient_j")):
+                w, x, y, z = snap[name][k]
+                turned = Rotation.from_rotvec(angvel[end] * dt) * Rotation.from_quat([x, y, z, w])
+                qx, qy, qz, qw = turned.as_quat()
+                out[name][k] = np.array([qw, qx, qy, qz]) * math.copysign(1.0, qw * w + qx * x
+                                                                          + qy * y + qz * z)
+                ends.append(turned)
+            g0 = snap["rest_gap"][k]
+            arm_a = (ra + 0.5 * g0) * ends[0].apply(snap["rest_normal"][k])
+            arm_b = (rb + 0.5 * g0) * ends[1].apply(snap["rest_normal"][k])
+            delta = (pos[b] - pos[a]) - arm_a - arm_b
+            delta_n = float(delta @ n)
+            fs = -ksb * area * (delta - delta_n * n)
+            theta = (ends[1] * ends[0].inv()).as_rotvec()
+            theta_t = float(theta @ n)
+            mt = -ksb * polar * theta_t
+            mb = -knb * inertia * (theta - theta_t * n)
             beta = laws.moment_factor
             sigma = fn / area + beta * np.linalg.norm(mb) * rbar / inertia
             tau = np.linalg.norm(fs) / area + beta * abs(mt) * rbar / polar
@@ -145,8 +168,11 @@ def reference_step(snap, laws, dt):
                 breaks.append((k, mode))
             else:
                 out["fn"][k], out["fs"][k], out["mt"][k], out["mb"][k] = fn, fs, mt, mb
-                f = f - fn * n + fs                      # tension pulls B towards A
-                moment = moment + mt * n + mb
+                on_b = fs * (1.0 - delta_n / dist) - fn * n   # tension pulls B towards A
+                force[b] += on_b
+                force[a] -= on_b
+                torque[b] += np.cross(-arm_b, fs) + mt * n + mb
+                torque[a] += np.cross(arm_a, -fs) - mt * n - mb
         overlap = -gap - snap["crack_gap"][k]
         if overlap > 0.0:
             kn, ks = contact_stiffness(a, b)
@@ -156,7 +182,7 @@ def reference_step(snap, laws, dt):
             f = f + fc * n + fcs
         else:
             out["contact_fs"][k] = 0.0
-        apply(a, b, f, moment, xc)
+        apply(a, b, f, xc)
 
     for a in range(n_p):
         for b in range(n_p):
@@ -171,5 +197,5 @@ def reference_step(snap, laws, dt):
             hist = carry(snap["history"].get(key, np.zeros(3)), n, spin)
             fc, fcs = linear_contact(-gap, kn, ks, laws.friction, hist, du_s)
             out["contact_history"][key] = fcs
-            apply(a, b, fc * n + fcs, np.zeros(3), xc)
+            apply(a, b, fc * n + fcs, xc)
     return force, torque, out, breaks

@@ -4,11 +4,12 @@ the closed-form constants of docs/design.md §3, written out by hand (not import
 Conventions used by every test
 ------------------------------
 The model evaluates forces with ``v(t - dt/2)`` and then moves the particles
-(leapfrog).  A bond's accumulated increment after ``m.step(n)`` is therefore the sum of
-the ``n`` displacements ``v dt`` that the particles make during those ``n`` steps, i.e.
-the displacement between the installation positions and ``particles.pos`` *after* the
-call.  The tests read every history quantity (``b.fn``, ``b.fs`` ...) right after a
-``step`` call and compare it with the displacement of the current positions.
+(leapfrog).  A bond is total in the positions and in each sphere's rotation since
+bonding, and both are those the step starts from, so after ``m.step(n)`` a bond's loads
+are those of ``n - 1`` moves and turns (the spin an evaluation sees counts as the turn
+of the step before it, none at the first evaluation after bonding).  An unbonded
+contact's shear history instead sums the ``n`` increments ``v dt``, i.e. the
+displacement up to ``particles.pos`` after the call.
 """
 
 import math

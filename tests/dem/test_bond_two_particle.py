@@ -2,8 +2,9 @@
 2004, eqs. 2-6) against closed forms.
 
 Every particle is driven (prescribed velocity and spin), so the relative motion is
-known exactly and the bond state after ``n`` steps is the closed form evaluated at the
-displacement of the current positions (see :mod:`dem_setup` for that convention).
+known exactly.  The bond is total (hyperelastic, docs/design.md §3): step ``n`` evaluates
+it at the positions and orientations of ``n - 1`` moves (the centres move, and the
+spheres turn, after the evaluation), so the closed forms are evaluated there.
 Damping is zero throughout.
 
 What is checked, and the tolerances
@@ -12,9 +13,10 @@ What is checked, and the tolerances
   round-off remains); tensile break when ``F_n / A`` reaches ``sigma_c``, at the first
   step where it does, and the break displacement within 1e-3 of ``sigma_c L / E`` (the
   step resolution is 5e-4 of it); no force once broken and open.
-* shear under a held normal stress (compressive and tensile): ``|F_s| = k_s A delta_s``
-  (rel 1e-6: the line of centres turns by ``delta_s / L``, which changes the
-  shear increment by ``(delta_s / L)^2 / 6`` < 1e-7); shear break at
+* shear under a held normal stress (compressive and tensile): ``|F_s| = k_s A |delta_s|``
+  (rel 1e-9) with the total shear displacement of the material points,
+  ``|delta_s| = s L0 / hypot(d, s)`` (the normal preload d - L0 turns partly into the
+  shear plane as the line of centres tilts); shear break at
   ``tau = c - sigma_n tan(phi)`` for phi = 0 and 40 degrees, break displacement within
   1e-3 of the root of that condition (step resolution 2e-4; the root accounts for the
   ``sqrt(L^2 + s^2) - L`` separation that the tangential translation adds, a 1e-3
@@ -27,10 +29,9 @@ What is checked, and the tolerances
 * twisting by equal and opposite spins about n: ``M_t = k_s J theta`` (rel 1e-9), shear
   break where ``beta M_t R / J = c`` (within 1e-3), beta 1 and 0.5.
 * shear/normal stiffness ratio ``(F_s / delta_s) / (F_n / delta_n) = 1 / kappa`` (rel 1e-6).
-* objectivity of the history vectors (frame.py): a rigid rotation of the pair about n
-  and about an axis normal to n turns the stored shear force and bending moment with
-  the pair and keeps their magnitudes (direction within 1e-7 rad: the first-order turn
-  errs by ``theta (omega dt)^2 / 3`` ~ 2e-9; magnitudes rel 1e-9).
+* objectivity: a rigid rotation of the pair about n and about an axis normal to n turns
+  the shear force and bending moment with the pair and keeps their magnitudes (rel
+  1e-9, direction within 1e-7 rad).
 """
 
 import math
@@ -103,13 +104,22 @@ def test_pull_apart_normal_force_and_tensile_break():
     assert len(m.breaks) == 1
 
 
-def _shear_break_displacement(c, cohesion, tan_phi, sigma_n0, d0):
-    """Root s of k_s s = c - sigma_n(s) tan(phi), sigma_n(s) = sigma_n0 + k_n (sqrt(d0^2
-    + s^2) - d0): the tangential translation also separates the centres slightly."""
+def _shear_displacement(s, d0, rest):
+    """|delta_s| of a bond (no rotation) whose centres were ``rest`` apart at bonding and
+    are now ``d0`` apart along x and ``s`` along y: the material points are ``rest``
+    apart along x, so delta = (d0 - rest, s, 0) and its part normal to the line of
+    centres is |delta x n| = s rest / hypot(d0, s)."""
+    return s * rest / math.hypot(d0, s)
+
+
+def _shear_break_displacement(c, cohesion, tan_phi, sigma_n0, d0, rest):
+    """Root s of k_s |delta_s|(s) = c - sigma_n(s) tan(phi), sigma_n(s) = sigma_n0
+    + k_n (sqrt(d0^2 + s^2) - d0): the tangential translation also separates the centres
+    slightly, and the normal preload d0 - rest turns partly into the shear plane."""
     s = cohesion / c.ksb
     for _ in range(50):
         sigma_n = sigma_n0 + c.knb * (math.hypot(d0, s) - d0)
-        s = (cohesion - sigma_n * tan_phi) / c.ksb
+        s *= (cohesion - sigma_n * tan_phi) / (c.ksb * _shear_displacement(s, d0, rest))
     return s
 
 
@@ -138,20 +148,25 @@ def test_shear_force_and_shear_break_under_normal_stress(phi_deg, sigma_n):
 
     # 2) translate j tangentially at constant speed, no rotation
     d0 = 2 * R + g0 + dn
-    s_break = _shear_break_displacement(c, cohesion, tan_phi, sigma_n, d0)
+    rest = 2 * R + g0
+    s_break = _shear_break_displacement(c, cohesion, tan_phi, sigma_n, d0, rest)
     vs = 0.01
     start = m.step_count
     p.vel[1] = [0.0, vs, 0.0]
-    s_check = 1.0e-6
-    m.step(round(s_check / (vs * DT)))
-    assert np.linalg.norm(b.fs[0]) == pytest.approx(c.ksb * c.area * s_check, rel=1e-6)
+    n_check = 1000
+    m.step(n_check)
+    # evaluated at the positions of n_check - 1 tangential moves (shear is total, as F_n)
+    s_check = p.pos[1, 1] - vs * DT
+    assert s_check == pytest.approx((n_check - 1) * vs * DT, rel=1e-9)
+    assert np.linalg.norm(b.fs[0]) == pytest.approx(
+        c.ksb * c.area * _shear_displacement(s_check, d0, rest), rel=1e-9)
     assert b.fs[0, 1] < 0.0                  # opposes the motion of j
     assert len(m.breaks) == 0
     m.step(round(1.5 * s_break / (vs * DT)))
 
     assert len(m.breaks) == 1
     assert m.breaks.mode[0] == BREAK_SHEAR
-    s_at_break = (m.breaks.step[0] - start) * vs * DT
+    s_at_break = (m.breaks.step[0] - start - 1) * vs * DT    # the moves its step saw
     assert s_at_break == pytest.approx(s_break, rel=1e-3)
     # the strength really depends on sigma_n: compression raises it, tension lowers it
     if phi_deg > 0.0:
@@ -173,10 +188,12 @@ def test_bending_moment_and_tensile_break(beta, lam):
     p.angvel[1] = [0.0, 0.0, w]
     theta_step = 2 * w * DT
     theta_break = sigma_c / (beta * c.knb * c.rbar)       # beta k_n I theta R / I = sigma_c
-    n_break = first_step_at_or_above(theta_break / theta_step)
+    # step n evaluates the rotation of n - 1 turns (the bond is total in the spheres'
+    # orientations; they turn after the evaluation)
+    n_break = 1 + first_step_at_or_above(theta_break / theta_step)
 
     m.step(1000)
-    theta = 1000 * theta_step
+    theta = 999 * theta_step
     np.testing.assert_allclose(b.mb[0], [0.0, 0.0, -c.knb * c.inertia * theta],
                                rtol=1e-9, atol=0)
     # no normal or shear load and no twist: zero up to the round-off of c_a w_a + c_b w_b
@@ -194,7 +211,7 @@ def test_bending_moment_and_tensile_break(beta, lam):
     assert len(m.breaks) == 1
     assert m.breaks.mode[0] == BREAK_TENSION
     assert m.breaks.step[0] == n_break
-    assert n_break * theta_step == pytest.approx(theta_break, rel=1e-3)
+    assert (n_break - 1) * theta_step == pytest.approx(theta_break, rel=1e-3)
 
 
 @pytest.mark.parametrize("beta", [1.0, 0.5])
@@ -209,10 +226,10 @@ def test_twisting_moment_and_shear_break(beta):
     p.angvel[1] = [w, 0.0, 0.0]
     theta_step = 2 * w * DT
     theta_break = cohesion / (beta * c.rbar * c.ksb)      # beta M_t R / J = c
-    n_break = first_step_at_or_above(theta_break / theta_step)
+    n_break = 1 + first_step_at_or_above(theta_break / theta_step)   # as for bending
 
     m.step(1000)
-    theta = 1000 * theta_step
+    theta = 999 * theta_step
     assert b.mt[0] == pytest.approx(-c.ksb * c.polar * theta, rel=1e-9)
     f_scale = c.knb * c.area * R * theta
     assert abs(b.fn[0]) < 1e-12 * f_scale and np.linalg.norm(b.fs[0]) < 1e-12 * f_scale
@@ -226,7 +243,7 @@ def test_twisting_moment_and_shear_break(beta):
     assert len(m.breaks) == 1
     assert m.breaks.mode[0] == BREAK_SHEAR
     assert m.breaks.step[0] == n_break
-    assert n_break * theta_step == pytest.approx(theta_break, rel=1e-3)
+    assert (n_break - 1) * theta_step == pytest.approx(theta_break, rel=1e-3)
 
 
 @pytest.mark.parametrize("kappa", [1.0, 2.5, 4.0])
@@ -239,10 +256,9 @@ def test_shear_to_normal_stiffness_ratio(kappa):
     shear = bonded_pair(laws=laws, dt=DT)
     shear.particles.vel[1] = [0.0, 0.0, speed]
     shear.step(n)
-    # the normal force is total, from the gap the last evaluation saw (n - 1 moves); the
-    # shear force sums n increments v dt (the set velocity counts as the last move's)
+    # both are total, from the positions the last evaluation saw (n - 1 moves)
     k_normal = normal.bonds.fn[0] / ((n - 1) * speed * DT)
-    k_shear = np.linalg.norm(shear.bonds.fs[0]) / (n * speed * DT)
+    k_shear = np.linalg.norm(shear.bonds.fs[0]) / ((n - 1) * speed * DT)
     assert k_shear / k_normal == pytest.approx(1.0 / kappa, rel=1e-6)
 
 
@@ -293,10 +309,11 @@ def test_history_turns_with_a_rigid_rotation_normal_to_the_bond():
     theta = 0.05
     centre = p.pos.mean(axis=0)
     turn = Rotation.from_rotvec(omega * DT * ez)
-    for _ in range(round(theta / (omega * DT))):
-        # a rigid rotation: each centre moves along the chord of its circle
+    for k in range(round(theta / (omega * DT))):
+        # a rigid rotation: each centre moves along the chord of its circle; the spin an
+        # evaluation sees is the turn of the step before it (none before the first move)
         p.vel[:] = (turn.apply(p.pos - centre) - (p.pos - centre)) / DT
-        p.angvel[:] = omega * ez
+        p.angvel[:] = omega * ez if k else 0.0
         m.step(1)
     # the history lies in the contact plane of its last evaluation, i.e. of the
     # positions before the last step's move

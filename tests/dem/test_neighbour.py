@@ -248,7 +248,9 @@ def test_kernel_forces_match_brute_force_reference():
         "fs": b.fs.copy(), "mt": b.mt.copy(), "mb": b.mb.copy(),
         "contact_fs": b.contact_fs.copy(), "tensile": b.tensile_strength.copy(),
         "cohesion": b.cohesion.copy(), "crack_gap": b.crack_gap.copy(),
-        "rest_gap": b.rest_gap.copy(), "history": _history_by_gid(m.contacts, p.gid),
+        "rest_gap": b.rest_gap.copy(), "rest_normal": b.rest_normal.copy(),
+        "orient_i": b.orient_i.copy(), "orient_j": b.orient_j.copy(),
+        "history": _history_by_gid(m.contacts, p.gid),
     }
     # the snapshot exercises every branch: loaded bonds, broken pairs, bonded-pair
     # contacts, unbonded contacts with history
@@ -271,6 +273,8 @@ def test_kernel_forces_match_brute_force_reference():
     close(p.torque, torque)
     for name in ("fn", "fs", "mt", "mb", "contact_fs"):
         close(getattr(b, name), out[name])
+    np.testing.assert_allclose(b.orient_i, out["orient_i"], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(b.orient_j, out["orient_j"], rtol=0, atol=1e-14)
     np.testing.assert_array_equal(b.state, out["state"])
     assert nbroken == len(breaks)
     got = _history_by_gid(m.contacts, p.gid)

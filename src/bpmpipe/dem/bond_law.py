@@ -55,21 +55,19 @@ def bond_normal_force(knb, area, stretch):
     return knb * area * stretch
 
 
-# dF_s = -k_s A du_s, dM_t = -k_s J dtheta_t, dM_b = -k_n I dtheta_b
-# (Potyondy & Cundall 2004, eq. 5; with k_s J for the twist as docs/design.md §3 notes).
+# F_s = -k_s A delta_s, M_t = -k_s J theta_t, M_b = -k_n I theta_b: Potyondy & Cundall
+# (2004), eq. 5, summed over the bond's history, i.e. in total form (twist with k_s J as
+# docs/design.md §3 notes): delta_s is the shear part of the displacement of B's bonded
+# material point relative to A's, theta the rotation of B relative to A since bonding.
+# A linear function of the total state, so the springs store the energy
+# |F_s|^2 / (2 k_s A) + M_t^2 / (2 k_s J) + |M_b|^2 / (2 k_n I) whatever the path.
 @njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
-def bond_increment(ksb, knb, inertia, polar, area, fsx, fsy, fsz, mt, mbx, mby, mbz,
-                   dusx, dusy, dusz, dtt, dtbx, dtby, dtbz):
-    """Advance the bond's shear force and moments by one step's relative motion.
-
-    ``(fsx, fsy, fsz)`` and ``(mbx, mby, mbz)`` lie in the contact plane and were
-    already carried into it; ``mt`` is the twist about n.  The increments are those of B
-    relative to A.  Returns the updated ``fsx, fsy, fsz, mt, mbx, mby, mbz`` acting on B
-    (A gets the opposite).
-    """
-    ksa = ksb * area
-    kni = knb * inertia
-    ksj = ksb * polar
-    return (fsx - ksa * dusx, fsy - ksa * dusy, fsz - ksa * dusz,
-            mt - ksj * dtt,
-            mbx - kni * dtbx, mby - kni * dtby, mbz - kni * dtbz)
+def bond_shear_and_moments(ksb, knb, inertia, polar, area, dsx, dsy, dsz, theta_t,
+                           tbx, tby, tbz):
+    """Shear force, twisting moment (about n) and bending moment of a bond on B (A gets
+    the opposite) from its total shear displacement ``ds``, twist ``theta_t`` and
+    bending rotation ``tb`` (in the contact plane)."""
+    ksa = -ksb * area
+    kni = -knb * inertia
+    return (ksa * dsx, ksa * dsy, ksa * dsz, -ksb * polar * theta_t,
+            kni * tbx, kni * tby, kni * tbz)

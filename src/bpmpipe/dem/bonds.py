@@ -32,6 +32,12 @@ class BondedPairs:
         touching grains, positive for a pre-existing open microcrack
     rest_gap : the pair's gap (m) when its bond was installed, where the bond carries
         no normal force (its normal force is k_n A (gap - rest_gap), objective)
+    rest_normal : the unit normal i -> j when the bond was installed; with the arms
+        R + rest_gap / 2 it places the bond's material point on each sphere
+    orient_i, orient_j : rotation of particle i / j since the bond was installed, unit
+        quaternion (w, x, y, z), turned every step
+        (:mod:`bpmpipe.dem.orientation`); with ``rest_normal`` they give the bond's
+        total shear displacement, twist and bending
     """
 
     i: np.ndarray
@@ -46,6 +52,9 @@ class BondedPairs:
     cohesion: np.ndarray
     crack_gap: np.ndarray
     rest_gap: np.ndarray
+    rest_normal: np.ndarray
+    orient_i: np.ndarray
+    orient_j: np.ndarray
 
     @classmethod
     def install(cls, i, j, pos, radius, gid, tensile_strength, cohesion, intact=None):
@@ -62,6 +71,12 @@ class BondedPairs:
         order = np.lexsort((gid[j], gid[i]))
         i, j = i[order], j[order]
         m = len(i)
+        pos = np.asarray(pos, dtype=np.float64)
+        radius = np.asarray(radius, dtype=np.float64)
+        centres = pos[j] - pos[i]
+        dist = np.linalg.norm(centres, axis=1)
+        unturned = np.zeros((m, 4))
+        unturned[:, 0] = 1.0
         state = np.full(m, BOND_INTACT, dtype=np.int8)
         if intact is not None:
             state[~np.asarray(intact, bool)[order]] = BOND_BROKEN
@@ -72,8 +87,9 @@ class BondedPairs:
             tensile_strength=np.broadcast_to(np.asarray(tensile_strength, float), m)[order].copy(),
             cohesion=np.broadcast_to(np.asarray(cohesion, float), m)[order].copy(),
             crack_gap=np.zeros(m),
-            rest_gap=(np.linalg.norm(np.asarray(pos)[j] - np.asarray(pos)[i], axis=1)
-                      - np.asarray(radius)[i] - np.asarray(radius)[j]) if m else np.zeros(0),
+            rest_gap=dist - radius[i] - radius[j],
+            rest_normal=centres / dist[:, None] if m else np.zeros((0, 3)),
+            orient_i=unturned, orient_j=unturned.copy(),
         )
 
     @property
@@ -102,4 +118,4 @@ class BondedPairs:
 
 #: the per-pair arrays, in constructor order
 FIELDS = ("i", "j", "state", "fn", "fs", "mt", "mb", "contact_fs", "tensile_strength",
-          "cohesion", "crack_gap", "rest_gap")
+          "cohesion", "crack_gap", "rest_gap", "rest_normal", "orient_i", "orient_j")

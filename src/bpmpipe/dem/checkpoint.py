@@ -48,7 +48,8 @@ def gather_state(model):
     state.update({key: value[order] for key, value in contacts.items()})
     breaks = model.gathered_breaks()
     state.update({f"break_{key}": value for key, value in breaks.items()})
-    state["counters"] = np.array([model.step_count, model.rebuilds], dtype=np.int64)
+    state["counters"] = np.array([model.step_count, model.rebuilds, model.orientation_step],
+                                 dtype=np.int64)
     state["clock"] = np.array([model.time, model.dt])
     return state
 
@@ -80,6 +81,7 @@ def model_from_state(state, laws, domain=None):
     model = Model(p, bonds, laws, walls=w, dt=float(state["clock"][1]), domain=domain,
                   history=history)
     model.step_count = int(state["counters"][0])
+    model.orientation_step = int(state["counters"][2])
     model.time = float(state["clock"][0])
     if whole:
         log = BreakLog.empty()

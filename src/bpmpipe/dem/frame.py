@@ -1,6 +1,7 @@
 """Keeping history vectors in the contact plane as the contact turns.
 
-Shear forces and bending moments are incremental: each step they are first carried
+The shear forces of the linear contacts are incremental (bonds are total,
+:mod:`bpmpipe.dem.orientation`): each step they are first carried
 into the new contact plane (the normal has turned) and turned with the pair's mean
 spin about the normal, then incremented.  The carried vector is the projection onto the
 new plane, turned by the spin, and scaled back to its old length exactly, so carrying

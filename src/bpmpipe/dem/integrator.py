@@ -38,9 +38,11 @@ def leapfrog(pos, vel, angvel, force, torque, mass, inertia, radius, driven, dt,
         v2 = vel[p, 0] * vel[p, 0] + vel[p, 1] * vel[p, 1] + vel[p, 2] * vel[p, 2]
         w2 = (angvel[p, 0] * angvel[p, 0] + angvel[p, 1] * angvel[p, 1]
               + angvel[p, 2] * angvel[p, 2]) * radius[p] * radius[p]
-        if not v2 <= vmax2:
+        # a NaN sticks (every comparison with it is false), so no later finite speed
+        # can hide it from the guard
+        if v2 > vmax2 or v2 != v2:
             vmax2 = v2
-        if not w2 <= vmax2:
+        if w2 > vmax2 or w2 != w2:
             vmax2 = w2
         for c in range(3):
             pos[p, c] += vel[p, c] * dt

@@ -34,6 +34,7 @@ from bpmpipe.dem.constants import (
 )
 from bpmpipe.dem.integrator import clear, leapfrog
 from bpmpipe.dem.neighbour import ContactList, build_contact_list
+from bpmpipe.dem.orientation import step_rotations
 from bpmpipe.dem.pair_kernels import bonded_pairs_pass, contacts_pass
 from bpmpipe.dem.stability import acting_pairs, largest_frequency
 from bpmpipe.dem.state import Particles
@@ -188,6 +189,11 @@ class Model:
         self.breaks = BreakLog.empty()
         self._broken_pairs = np.zeros(MAX_BREAKS_PER_STEP, dtype=np.int64)
         self._broken_modes = np.zeros(MAX_BREAKS_PER_STEP, dtype=np.int8)
+        #: the step count at which the bonds' end orientations were last brought to the
+        #: particles' current orientation (bonds are installed in the current state; a
+        #: restart restores it)
+        self.orientation_step = self.step_count
+        self._rotations = np.zeros((0, 4))
 
     # --- boundaries --------------------------------------------------------------------
     def add_boundary(self, boundary):
@@ -317,9 +323,18 @@ class Model:
         p, b, c, w, law, dt = (self.particles, self.bonds, self.contacts, self.walls,
                                self.laws, self.dt)
         clear(p.force, p.torque)
+        # the spheres turned by omega dt since the last evaluation (unless the bonds were
+        # installed or restarted at this state): the bonds' ends turn with them
+        turn = self.orientation_step != self.step_count
+        self.orientation_step = self.step_count
+        if turn:
+            if self._rotations.shape[0] != p.count:
+                self._rotations = np.empty((p.count, 4))
+            step_rotations(p.angvel, dt, self._rotations)
         nbroken = bonded_pairs_pass(
             b.i, b.j, b.state, b.fn, b.fs, b.mt, b.mb, b.contact_fs, b.tensile_strength,
-            b.cohesion, b.crack_gap, b.rest_gap, p.pos, p.vel, p.angvel, p.radius, p.force,
+            b.cohesion, b.crack_gap, b.rest_gap, b.rest_normal, b.orient_i, b.orient_j,
+            turn, self._rotations, p.pos, p.vel, p.angvel, p.radius, p.force,
             p.torque, dt,
             law.bond_modulus, law.bond_ratio, law.radius_multiplier, law.moment_factor,
             law.tan_friction, law.contact_modulus, law.contact_ratio, law.friction,

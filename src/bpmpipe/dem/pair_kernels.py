@@ -12,16 +12,17 @@ import math
 from numba import njit
 
 from bpmpipe.dem.bond_law import (
-    bond_increment,
     bond_normal_force,
     bond_section,
     bond_section_inverse,
+    bond_shear_and_moments,
     bond_stiffness,
 )
 from bpmpipe.dem.breakage import bond_stresses, break_mode
 from bpmpipe.dem.constants import BOND_BROKEN, BOND_INTACT, PAIR_FASTMATH
 from bpmpipe.dem.contact_law import linear_contact, normal_stiffness
 from bpmpipe.dem.frame import carry_into_plane
+from bpmpipe.dem.orientation import quaternion_product, rotated, rotation_vector, turned
 
 
 @njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
@@ -91,7 +92,8 @@ def turned_arm(tx, ty, tz, vx, vy, vz):
 
 @njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
 def bond_kinematics(a, b, pos, vel, angvel, radius, dt):
-    """:func:`pair_kinematics` for a bonded pair, objective: the tangential increment is
+    """:func:`pair_kinematics` for the linear contact of a bonded pair, objective: the
+    tangential increment is
     the relative displacement of the two material points at the contact over the last
     step, from the previous positions x - v dt (leapfrog moved each centre by v dt) and
     the exact turn of each sphere's lever arm (:func:`turned_arm`), so a pair in rigid
@@ -174,15 +176,73 @@ def scatter(a, b, force, torque, nx, ny, nz, fx, fy, fz, mx, my, mz, ca, cb):
     torque[a, 2] -= mz + ca * tz
 
 
+# Total kinematics of a bond (docs/design.md §3): its material points sit at the
+# contact point of bonding, at arms c0 = R + g0 / 2 along the bonding normal n0 turned
+# with each sphere, so their separation is
+#   delta = (x_B - x_A) - c0_A q_A n0 - c0_B q_B n0   (zero at bonding),
+# split by the current normal into delta . n and the shear displacement delta_s; the
+# relative rotation of B with respect to A is q_B q_A*, whose rotation vector splits
+# into twist (along n) and bending.  Under any rigid motion delta and theta turn with
+# the pair, so the loads are objective exactly, and they depend on the state only, not
+# on the path (Wang 2009, for LAMMPS's bpm/rotational; here with P&C's linear springs).
+@njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
+def bond_state(k, a, b, turn, rotations, orient_a, orient_b, rest_normal, rest_gap,
+               ra, rb, dx, dy, dz, nx, ny, nz):
+    """Turn the bond's two end orientations by this step's rotations (when ``turn``)
+    and return its shear displacement ``ds`` (3), the normal part of the material
+    points' separation ``delta . n``, twist, bending rotation (3) and the arms from
+    A's and B's centres to their material points (3 each, B's pointing back to A)."""
+    if turn:
+        aw, ax, ay, az = turned(rotations[a, 0], rotations[a, 1], rotations[a, 2],
+                                rotations[a, 3], orient_a[k, 0], orient_a[k, 1],
+                                orient_a[k, 2], orient_a[k, 3])
+        bw, bx, by, bz = turned(rotations[b, 0], rotations[b, 1], rotations[b, 2],
+                                rotations[b, 3], orient_b[k, 0], orient_b[k, 1],
+                                orient_b[k, 2], orient_b[k, 3])
+        orient_a[k, 0] = aw
+        orient_a[k, 1] = ax
+        orient_a[k, 2] = ay
+        orient_a[k, 3] = az
+        orient_b[k, 0] = bw
+        orient_b[k, 1] = bx
+        orient_b[k, 2] = by
+        orient_b[k, 3] = bz
+    else:
+        aw, ax, ay, az = orient_a[k, 0], orient_a[k, 1], orient_a[k, 2], orient_a[k, 3]
+        bw, bx, by, bz = orient_b[k, 0], orient_b[k, 1], orient_b[k, 2], orient_b[k, 3]
+    n0x = rest_normal[k, 0]
+    n0y = rest_normal[k, 1]
+    n0z = rest_normal[k, 2]
+    pax, pay, paz = rotated(aw, ax, ay, az, n0x, n0y, n0z)
+    pbx, pby, pbz = rotated(bw, bx, by, bz, n0x, n0y, n0z)
+    arm_a = ra + 0.5 * rest_gap[k]
+    arm_b = rb + 0.5 * rest_gap[k]
+    ex = dx - arm_a * pax - arm_b * pbx
+    ey = dy - arm_a * pay - arm_b * pby
+    ez = dz - arm_a * paz - arm_b * pbz
+    en = ex * nx + ey * ny + ez * nz
+    # q_B q_A*: the rotation of B relative to A, spatial
+    rw, rx, ry, rz = quaternion_product(bw, bx, by, bz, aw, -ax, -ay, -az)
+    tx, ty, tz = rotation_vector(rw, rx, ry, rz)
+    tn = tx * nx + ty * ny + tz * nz
+    return (ex - en * nx, ey - en * ny, ez - en * nz, en, tn,
+            tx - tn * nx, ty - tn * ny, tz - tn * nz,
+            arm_a * pax, arm_a * pay, arm_a * paz, arm_b * pbx, arm_b * pby, arm_b * pbz)
+
+
 @njit(cache=True, fastmath=PAIR_FASTMATH)
 def bonded_pairs_pass(bi, bj, state, fn, fs, mt, mb, cfs, tensile, cohesion, crack_gap,
-                      rest_gap, pos, vel, angvel, radius, force, torque, dt,
+                      rest_gap, rest_normal, orient_a, orient_b, turn, rotations,
+                      pos, vel, angvel, radius, force, torque, dt,
                       bond_modulus, bond_ratio, radius_multiplier, moment_factor, tan_friction,
                       contact_modulus, contact_ratio, friction, broken_pairs, broken_modes):
     """Forces of every bonded pair: its parallel bond (while intact) and its linear contact.
 
-    A bond whose stresses reach strength this step breaks and carries no force from
-    this step on; its index and mode are written to ``broken_pairs`` /
+    When ``turn`` is true, each intact bond first turns its end orientations by the
+    step rotations of its spheres (``rotations``, from
+    :func:`~bpmpipe.dem.orientation.step_rotations`): the spheres turned since the last
+    evaluation.  A bond whose stresses reach strength this step breaks and carries no
+    force from this step on; its index and mode are written to ``broken_pairs`` /
     ``broken_modes``.  Returns the number of bonds that broke (the count may exceed
     the buffer length, which then holds the first ones).
     """
@@ -193,26 +253,27 @@ def bonded_pairs_pass(bi, bj, state, fn, fs, mt, mb, cfs, tensile, cohesion, cra
     for k in range(bi.shape[0]):
         a = bi[k]
         b = bj[k]
-        (nx, ny, nz, gap, dun, dusx, dusy, dusz, dtt, dtbx, dtby, dtbz, spin, ca, cb) = \
-            bond_kinematics(a, b, pos, vel, angvel, radius, dt)
         ra = radius[a]
         rb = radius[b]
+        dx = pos[b, 0] - pos[a, 0]
+        dy = pos[b, 1] - pos[a, 1]
+        dz = pos[b, 2] - pos[a, 2]
+        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+        inv = 1.0 / dist
+        nx = dx * inv
+        ny = dy * inv
+        nz = dz * inv
+        gap = dist - ra - rb
         inv_length = 1.0 / (ra + rb)
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        mx = 0.0
-        my = 0.0
-        mz = 0.0
         if state[k] == BOND_INTACT:
             rbar, area, inertia, polar = bond_section(radius_multiplier, ra, rb)
             knb, ksb = bond_stiffness(bond_modulus, inv_bond_ratio, inv_length)
-            sx, sy, sz = carry_into_plane(fs[k, 0], fs[k, 1], fs[k, 2], nx, ny, nz, spin)
-            bx, by, bz = carry_into_plane(mb[k, 0], mb[k, 1], mb[k, 2], nx, ny, nz, spin)
+            (dsx, dsy, dsz, d_n, theta_t, tbx, tby, tbz, pax, pay, paz, pbx, pby, pbz) = \
+                bond_state(k, a, b, turn, rotations, orient_a, orient_b, rest_normal,
+                           rest_gap, ra, rb, dx, dy, dz, nx, ny, nz)
             f_n = bond_normal_force(knb, area, gap - rest_gap[k])
-            (sx, sy, sz, m_t, bx, by, bz) = bond_increment(
-                ksb, knb, inertia, polar, area, sx, sy, sz, mt[k], bx, by, bz,
-                dusx, dusy, dusz, dtt, dtbx, dtby, dtbz)
+            (sx, sy, sz, m_t, bx, by, bz) = bond_shear_and_moments(
+                ksb, knb, inertia, polar, area, dsx, dsy, dsz, theta_t, tbx, tby, tbz)
             inv_area, r_over_i = bond_section_inverse(rbar)
             sigma, tau, sigma_n = bond_stresses(f_n, sx, sy, sz, m_t, bx, by, bz,
                                                 inv_area, r_over_i, moment_factor)
@@ -226,13 +287,34 @@ def bonded_pairs_pass(bi, bj, state, fn, fs, mt, mb, cfs, tensile, cohesion, cra
                 mb[k, 0] = bx
                 mb[k, 1] = by
                 mb[k, 2] = bz
-                # tension pulls b back towards a
-                fx = sx - f_n * nx
-                fy = sy - f_n * ny
-                fz = sz - f_n * nz
+                # The loads that derive from the springs' energy
+                # W = k_n A (g - g0)^2 / 2 + |F_s|^2 / (2 k_s A) + ...: the shear force
+                # acts at the material points, so its moments have the material arms,
+                # and its force on the centres is F_s (1 - delta_n / d), the gradient of
+                # |delta_s|^2 / 2 through the turning normal (the part that P&C's
+                # contact-point arms along n leave out: with it energy and angular
+                # momentum are conserved exactly; measured in tests/dem/test_objectivity).
+                # Tension pulls b back towards a.
+                on_centres = 1.0 - d_n * inv
+                fbx = sx * on_centres - f_n * nx
+                fby = sy * on_centres - f_n * ny
+                fbz = sz * on_centres - f_n * nz
                 mx = m_t * nx + bx
                 my = m_t * ny + by
                 mz = m_t * nz + bz
+                force[b, 0] += fbx
+                force[b, 1] += fby
+                force[b, 2] += fbz
+                force[a, 0] -= fbx
+                force[a, 1] -= fby
+                force[a, 2] -= fbz
+                # torque_b = (-arm_b) x F_s + M ; torque_a = arm_a x (-F_s) - M
+                torque[b, 0] += mx - (pby * sz - pbz * sy)
+                torque[b, 1] += my - (pbz * sx - pbx * sz)
+                torque[b, 2] += mz - (pbx * sy - pby * sx)
+                torque[a, 0] -= mx + (pay * sz - paz * sy)
+                torque[a, 1] -= my + (paz * sx - pax * sz)
+                torque[a, 2] -= mz + (pax * sy - pay * sx)
             else:
                 state[k] = BOND_BROKEN
                 fn[k] = 0.0
@@ -247,6 +329,8 @@ def bonded_pairs_pass(bi, bj, state, fn, fs, mt, mb, cfs, tensile, cohesion, cra
         # the pair's linear contact, bonded or not
         overlap = -gap - crack_gap[k]
         if overlap > 0.0:
+            (nx, ny, nz, gap, dun, dusx, dusy, dusz, dtt, dtbx, dtby, dtbz, spin, ca, cb) = \
+                bond_kinematics(a, b, pos, vel, angvel, radius, dt)
             kn = normal_stiffness(contact_modulus, ra, rb, inv_length)
             hx, hy, hz = carry_into_plane(cfs[k, 0], cfs[k, 1], cfs[k, 2], nx, ny, nz, spin)
             f_c, hx, hy, hz = linear_contact(overlap, kn, kn * inv_contact_ratio, friction,
@@ -254,15 +338,12 @@ def bonded_pairs_pass(bi, bj, state, fn, fs, mt, mb, cfs, tensile, cohesion, cra
             cfs[k, 0] = hx
             cfs[k, 1] = hy
             cfs[k, 2] = hz
-            fx += hx + f_c * nx
-            fy += hy + f_c * ny
-            fz += hz + f_c * nz
+            scatter(a, b, force, torque, nx, ny, nz, hx + f_c * nx, hy + f_c * ny,
+                    hz + f_c * nz, 0.0, 0.0, 0.0, ca, cb)
         else:
             cfs[k, 0] = 0.0
             cfs[k, 1] = 0.0
             cfs[k, 2] = 0.0
-        if fx != 0.0 or fy != 0.0 or fz != 0.0 or mx != 0.0 or my != 0.0 or mz != 0.0:
-            scatter(a, b, force, torque, nx, ny, nz, fx, fy, fz, mx, my, mz, ca, cb)
     return nbroken
 
 
