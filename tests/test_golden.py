@@ -1,7 +1,10 @@
 """Golden regression: small UCS, Brazilian and triaxial tests pinned to the values the code
 gives (first pinned at 9762d71; re-pinned on 2026-12-15 for the new engine: objective
 bonds, the time step from the packing's stability limit and the loading rate as a strain
-per P-wave transit, which change every figure by design).
+per P-wave transit, which change every figure by design; re-pinned on 2026-12-15 again
+for the hyperelastic bond (issue 10) and for the stability limit re-checked as contacts
+close, which lowered the small UCS test's and the triaxial test's steps by 0.38 % and
+0.004 %).
 
 The DEM is deterministic (bit-identical from run to run), so a refactor that changes no
 physics reproduces every integer exactly and every stress and modulus to rounding.  A
@@ -30,17 +33,17 @@ DISC = [("specimen.shape", "disc"), ("specimen.resolution", 8), ("specimen.seed"
         ("test.progress_every", 0)]
 
 UCS = {
-    "ucs_pa": 69236011.9060912,
+    "ucs_pa": 69069501.15416643,
     "young_pa": 29014641690.307487,
-    "young_secant_pa": 28583766197.937725,
+    "young_secant_pa": 28583527460.48895,
     "poisson": 0.21010579358946638,
-    "strain_at_peak": 0.002700480427564222,
-    "breaks_tension": 60,
+    "strain_at_peak": 0.002698233215581923,
+    "breaks_tension": 56,
     "breaks_shear": 6,
     "particles": 348,
     "bonds": 749,
-    "steps": 5240,
-    "timestep_s": 3.4669015597648925e-07,
+    "steps": 5200,
+    "timestep_s": 3.4538656729972397e-07,
 }
 
 BTS = {
@@ -57,19 +60,19 @@ BTS = {
 }
 
 TRIAXIAL_10MPA = {
-    "sigma1_peak_pa": 148691889.57885948,
-    "deviator_peak_pa": 138691889.57885948,
-    "young_pa": 30944357182.130882,
-    "poisson": 0.24330623221300193,
-    "strain_at_peak": 0.004744968414152046,
-    "confining_max_error": 0.014483045961544816,
-    "breaks_tension": 117,
-    "breaks_shear": 18,
+    "sigma1_peak_pa": 149058092.81223217,
+    "deviator_peak_pa": 139058092.81223217,
+    "young_pa": 30950211242.273342,
+    "poisson": 0.24326822000039042,
+    "strain_at_peak": 0.0047447872751545,
+    "confining_max_error": 0.012524243585327888,
+    "breaks_tension": 128,
+    "breaks_shear": 17,
     "consolidation_steps": 880,
     "particles": 348,
     "bonds": 749,
-    "steps": 8440,
-    "timestep_s": 2.996020021166757e-07,
+    "steps": 8400,
+    "timestep_s": 2.995905645679008e-07,
 }
 
 

@@ -98,3 +98,56 @@ def test_the_limit_is_tight(damping):
     safety = SPECS["test.timestep_safety"].default
     assert run_at(safety, damping, 100_000) == "bounded"
     assert run_at(1.05, damping, 5_000) == "unstable"
+
+
+def _squeeze(gap, offset=0.0):
+    """A bonded pair of grains (2, 0) along x and a small free grain (radius 0.15 R)
+    between grain 0 and a fourth grain 1, ``gap`` from each (negative: overlapping),
+    moved by ``offset`` towards grain 1.
+    The small grain's contacts are stiffer per unit mass than the bond, so
+    closing them lowers the stability limit."""
+    small = 0.15 * R
+    x_small = R + small + gap
+    pos = np.array([[0.0, 0.0, 0.0], [x_small + small + R + gap, 0.0, 0.0],
+                    [-2.0 * R, 0.0, 0.0], [x_small + offset, 0.0, 0.0]])
+    p = Particles.from_spheres(pos, np.array([R, R, R, small]), 2650.0)
+    bonds = BondedPairs.install([2], [0], p.pos, p.radius, p.gid, 1e12, 1e12)
+    return Model(p, bonds, make_laws(), dt=1.0e-9)
+
+
+def test_closing_contacts_lower_the_step_at_the_next_check():
+    m = _squeeze(0.01 * R)
+    m.dt = 0.8 * m.stability_limit()
+    old_dt = m.dt
+    assert m.limit_pairs == (1, 0) and m.timestep_changes == []
+    # the two contacts of the small grain close (2 more acting pairs: +200 %)
+    m.particles.pos[3, 0] -= 0.011 * R
+    m.particles.pos[1, 0] -= 0.022 * R
+    m.particles.driven[:] = 1                 # held there, at rest
+    m.step(99)
+    assert m.limit_pairs == (1, 0)            # not checked yet
+    m.step(1)
+    assert m.limit_pairs == (1, 2)
+    assert m.timestep_changes == [(100, m.dt)]
+    assert m.dt == pytest.approx(0.8 * m.limit, rel=1e-12)
+    assert m.dt < 0.8 * old_dt            # the stiffer contacts did lower it
+    # and it mattered: at the old step the squeezed grain blows up, at the new one not
+    squeezed = _squeeze(-0.001 * R, offset=1e-4 * R)
+    limit = squeezed.stability_limit()
+    assert old_dt > 1.1 * limit, old_dt / limit
+    squeezed.dt = old_dt
+    with pytest.raises(SimulationError):
+        squeezed.step(2000)
+    squeezed = _squeeze(-0.001 * R, offset=1e-4 * R)
+    squeezed.dt = m.dt
+    squeezed.step(2000)
+    assert np.abs(squeezed.particles.vel).max() < 1.0
+
+
+def test_a_small_change_of_the_acting_pairs_keeps_the_step():
+    m = _squeeze(0.01 * R)
+    m.dt = 0.8 * m.stability_limit()
+    dt, limit = m.dt, m.limit
+    m.particles.driven[:] = 1
+    m.step(200)                     # nothing closed: no new solve, the same step
+    assert (m.dt, m.limit, m.timestep_changes) == (dt, limit, [])

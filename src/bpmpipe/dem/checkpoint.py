@@ -6,6 +6,8 @@ everything and distributed by its first rebuild; because a restart is only writt
 right after a rebuild, the resumed run is in exactly the state the original run had.
 """
 
+import math
+
 import numpy as np
 
 from bpmpipe.dem.bonds import FIELDS, BondedPairs
@@ -48,9 +50,11 @@ def gather_state(model):
     state.update({key: value[order] for key, value in contacts.items()})
     breaks = model.gathered_breaks()
     state.update({f"break_{key}": value for key, value in breaks.items()})
-    state["counters"] = np.array([model.step_count, model.rebuilds, model.orientation_step],
-                                 dtype=np.int64)
-    state["clock"] = np.array([model.time, model.dt])
+    state["counters"] = np.array([model.step_count, model.rebuilds, model.orientation_step,
+                                  *model.limit_pairs], dtype=np.int64)
+    # the last stability limit (NaN: never computed), so a resumed run re-checks it alike
+    state["clock"] = np.array([model.time, model.dt,
+                               math.nan if model.limit is None else model.limit])
     return state
 
 
@@ -82,6 +86,9 @@ def model_from_state(state, laws, domain=None):
                   history=history)
     model.step_count = int(state["counters"][0])
     model.orientation_step = int(state["counters"][2])
+    model.limit_pairs = (int(state["counters"][3]), int(state["counters"][4]))
+    limit = float(state["clock"][2])
+    model.limit = None if math.isnan(limit) else limit
     model.time = float(state["clock"][0])
     if whole:
         log = BreakLog.empty()

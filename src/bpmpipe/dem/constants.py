@@ -21,6 +21,20 @@ MAX_STEP_TRAVEL_FRACTION = 0.5
 #: fraction of its length has lost its direction (the plane turned by more than
 #: acos(0.1) = 84 degrees in one step, or round-off along the normal): it is dropped
 HISTORY_LOST_FRACTION = 0.1
+#: the stability limit is computed again at a re-check when the touching
+#: contacts (all ranks') have grown by more than this fraction of the pairs that acted
+#: when it was last computed, and the step is lowered if the limit fell
+#: (docs/design.md §3, "Time step"): omega_max grows only when springs are added (the
+#: laws are linear), and a step at 0.8 of the limit tolerates omega_max growing 25 %;
+#: a count is exact on any number of ranks, so every rank decides alike.  On the
+#: default UCS test it fires twice, as broken bonds' contacts close (the limit had not
+#: fallen; about 2 % of the test's time)
+STABILITY_RECHECK_FRACTION = 0.05
+#: steps between re-checks: a count costs about 1 ms on 10,000 balls (under 0.5 % of
+#: 100 steps), and a step 5 % over the limit takes thousands of steps to blow up
+#: (tests/dem/test_stability.py); at fixed step numbers, not at rebuilds, so neither
+#: the rebuild schedule (which a restart file changes) nor the ranks change the physics
+STABILITY_RECHECK_STEPS = 100
 #: break records kept per step before the pair loop stops recording (a run that breaks
 #: more bonds than this in one step is shattering, and the guard reports it)
 MAX_BREAKS_PER_STEP = 4096

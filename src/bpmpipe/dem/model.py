@@ -31,6 +31,8 @@ from bpmpipe.dem.constants import (
     MAX_BREAKS_PER_STEP,
     MAX_STEP_TRAVEL_FRACTION,
     SKIN_FRACTION,
+    STABILITY_RECHECK_FRACTION,
+    STABILITY_RECHECK_STEPS,
 )
 from bpmpipe.dem.integrator import clear, leapfrog
 from bpmpipe.dem.neighbour import ContactList, build_contact_list
@@ -178,6 +180,13 @@ class Model:
         self.travel_limit = MAX_STEP_TRAVEL_FRACTION * r_min
         self.contacts = history if history is not None else ContactList.empty()
         self.rebuilds = 0
+        #: the last stability limit (s) and the (intact bonds, touching contacts) it saw;
+        #: None until :meth:`stability_limit` is first called (from then on it is
+        #: re-checked every STABILITY_RECHECK_STEPS steps)
+        self.limit = None
+        self.limit_pairs = (0, 0)
+        #: (step, new dt) of every time step lowered by a re-check
+        self.timestep_changes = []
         self.rebuild()
         self.critical_dt = self.estimate_critical_timestep()
         if dt is None and not math.isfinite(self.critical_dt):
@@ -221,6 +230,39 @@ class Model:
                                  p.pos, p.radius, self.skin, self.n_owned)
         self._travel = 0.0
         self.rebuilds += 1
+
+    def acting_pairs(self):
+        """Global (intact bonds, touching contacts): the contacts are the listed ones and
+        those of broken bonded pairs that touch (each pair counted once, by the rank
+        owning end A; exact integer sums, so the same on any number of ranks)."""
+        p, b, c, k = self.particles, self.bonds, self.contacts, self.n_owned
+        mine = b.i < k
+        intact = b.state[mine] != BOND_BROKEN
+        gap = (np.linalg.norm(p.pos[b.j[mine]] - p.pos[b.i[mine]], axis=1)
+               - p.radius[b.i[mine]] - p.radius[b.j[mine]])
+        broken_touching = ~intact & (-gap > b.crack_gap[mine])
+        listed = c.i < k
+        reach = p.radius[c.i[listed]] + p.radius[c.j[listed]]
+        touching = ((p.pos[c.j[listed]] - p.pos[c.i[listed]]) ** 2).sum(axis=1) < reach * reach
+        counts = np.array([np.count_nonzero(intact),
+                           np.count_nonzero(broken_touching) + np.count_nonzero(touching)])
+        return tuple(int(n) for n in self.domain.sum(counts))
+
+    def _recheck_timestep(self):
+        """Every :data:`STABILITY_RECHECK_STEPS` steps: if more contacts touch than
+        when the limit was computed, by more than :data:`STABILITY_RECHECK_FRACTION` of
+        the pairs that acted then, compute it again and keep the step at the same
+        fraction of it (never raising the step: breaks and opening contacts only raise
+        the limit)."""
+        intact, touching = self.acting_pairs()
+        then_intact, then_touching = self.limit_pairs
+        if touching - then_touching <= STABILITY_RECHECK_FRACTION * (then_intact + then_touching):
+            return
+        fraction = self.dt / self.limit   # 0 when nothing acted: the step was given
+        limit = self.stability_limit()
+        if fraction > 0.0 and fraction * limit < self.dt:
+            self.dt = fraction * limit
+            self.timestep_changes.append((self.step_count, self.dt))
 
     def _prune_open_broken_bonds(self):
         """A broken bond whose gap exceeds the skin has no contact left to evaluate; from
@@ -293,8 +335,10 @@ class Model:
         # local damping can raise a restoring force to (1 + alpha) times its value, so
         # the damped system is stable below 2 / (omega sqrt(1 + alpha)) (measured on a
         # bonded lattice: bounded at 0.98 of it, growing at 1.0; tests/dem/test_stability)
-        return 2.0 / (omega * math.sqrt(1.0 + self.laws.damping)) if omega > 0.0 \
+        self.limit = 2.0 / (omega * math.sqrt(1.0 + self.laws.damping)) if omega > 0.0 \
             else math.inf
+        self.limit_pairs = self.acting_pairs()
+        return self.limit
 
     def _record_breaks(self, nbroken):
         if nbroken > MAX_BREAKS_PER_STEP:
@@ -384,6 +428,8 @@ class Model:
                 self._travel += extra
             if self._travel > 0.5 * self.skin:
                 self.rebuild()
+            if self.limit is not None and self.step_count % STABILITY_RECHECK_STEPS == 0:
+                self._recheck_timestep()
 
     # --- measurement (the same bits on any number of ranks) ----------------------------
     def wall_forces(self):
