@@ -21,6 +21,11 @@ from numba import njit
 
 from bpmpipe.dem.constants import PAIR_FASTMATH
 
+#: below this sin(|theta|/2) the rotation vector's atan comes from its series to t^6 (a
+#: relative error of t^8 / 9 < 1.2e-17, below rounding); atan2 cost 12 % of the whole
+#: benchmark step (A/B, docs/performance.md)
+ATAN_SERIES_LIMIT = 1.0e-2
+
 
 # (a b) = (a_w b_w - a.b, a_w b + b_w a + a x b)  (Kuipers 1999, eq. 5.3)
 @njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
@@ -32,11 +37,14 @@ def quaternion_product(aw, ax, ay, az, bw, bx, by, bz):
             aw * bz + bw * az + ax * by - ay * bx)
 
 
+# 1 / sqrt(n2) = (3 - n2) / 2 + O((n2 - 1)^2): one Newton step from 1, exact to
+# rounding for a product of unit quaternions (n2 - 1 ~ 1e-16); 6 % of the benchmark
+# step cheaper than a square root and a division (A/B, docs/performance.md)
 @njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
 def turned(ew, ex, ey, ez, qw, qx, qy, qz):
     """e q, renormalised (round-off would otherwise drift its norm over 1e5 steps)."""
     w, x, y, z = quaternion_product(ew, ex, ey, ez, qw, qx, qy, qz)
-    inv = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+    inv = 1.5 - 0.5 * (w * w + x * x + y * y + z * z)
     return w * inv, x * inv, y * inv, z * inv
 
 
@@ -60,7 +68,13 @@ def rotation_vector(qw, qx, qy, qz):
     if qw < 0.0:
         qw, qx, qy, qz = -qw, -qx, -qy, -qz
     s = math.sqrt(qx * qx + qy * qy + qz * qz)
-    factor = 2.0 * math.atan2(s, qw) / s if s > 0.0 else 2.0
+    if s < ATAN_SERIES_LIMIT:
+        # 2 atan(t) / s = (2 / w)(1 - t^2/3 + t^4/5 - t^6/7), t = s / w
+        inv_w = 1.0 / qw
+        t2 = s * s * inv_w * inv_w
+        factor = 2.0 * inv_w * (1.0 - t2 * (1.0 / 3.0 - t2 * (0.2 - t2 * (1.0 / 7.0))))
+    else:
+        factor = 2.0 * math.atan2(s, qw) / s
     return qx * factor, qy * factor, qz * factor
 
 
