@@ -190,8 +190,9 @@ def bond_state(k, a, b, turn, rotations, orient_a, orient_b, rest_normal, rest_g
                ra, rb, dx, dy, dz, nx, ny, nz):
     """Turn the bond's two end orientations by this step's rotations (when ``turn``)
     and return its shear displacement ``ds`` (3), the normal part of the material
-    points' separation ``delta . n``, twist, bending rotation (3) and the arms from
-    A's and B's centres to their material points (3 each, B's pointing back to A)."""
+    points' separation ``delta . n``, twist, bending rotation (3) and the two arms
+    c0 q n0 (3 each): A's material point is at x_A plus its arm, B's at x_B minus its
+    arm."""
     if turn:
         aw, ax, ay, az = turned(rotations[a, 0], rotations[a, 1], rotations[a, 2],
                                 rotations[a, 3], orient_a[k, 0], orient_a[k, 1],
