@@ -4,7 +4,8 @@ bonds, the time step from the packing's stability limit and the loading rate as 
 per P-wave transit, which change every figure by design; re-pinned on 2026-12-15 again
 for the hyperelastic bond (issue 10) and for the stability limit re-checked as contacts
 close, which lowered the small UCS test's and the triaxial test's steps by 0.38 % and
-0.004 %).
+0.004 %; and once more for the cheaper quaternion arithmetic of f7096c2, whose last
+bits move these small brittle specimens' peaks by up to 0.5 %).
 
 The DEM is deterministic (bit-identical from run to run), so a refactor that changes no
 physics reproduces every integer exactly and every stress and modulus to rounding.  A
@@ -33,46 +34,46 @@ DISC = [("specimen.shape", "disc"), ("specimen.resolution", 8), ("specimen.seed"
         ("test.progress_every", 0)]
 
 UCS = {
-    "ucs_pa": 69069501.15416643,
-    "young_pa": 29014641690.307487,
-    "young_secant_pa": 28583527460.48895,
-    "poisson": 0.21010579358946638,
-    "strain_at_peak": 0.002698233215581923,
-    "breaks_tension": 56,
-    "breaks_shear": 6,
+    "ucs_pa": 69273326.3436463,
+    "young_pa": 28995941301.91903,
+    "young_secant_pa": 28583060013.716198,
+    "poisson": 0.20927722992357867,
+    "strain_at_peak": 0.002698233210837553,
+    "breaks_tension": 61,
+    "breaks_shear": 8,
     "particles": 348,
     "bonds": 749,
-    "steps": 5200,
-    "timestep_s": 3.4538656729972397e-07,
+    "steps": 5240,
+    "timestep_s": 3.4538656452740377e-07,
 }
 
 BTS = {
-    "bts_pa": 30894606.15763505,
-    "peak_load_n": 60661.41733773517,
+    "bts_pa": 31062984.362337206,
+    "peak_load_n": 60992.02716955825,
     "diametral_strain_at_peak": 0.0030474491122262073,
     "jaw_balls": 17,
     "breaks_tension": 28,
     "breaks_shear": 3,
     "particles": 201,
     "bonds": 399,
-    "steps": 4120,
+    "steps": 4080,
     "timestep_s": 2.651655608919627e-07,
 }
 
 TRIAXIAL_10MPA = {
-    "sigma1_peak_pa": 149058092.81223217,
-    "deviator_peak_pa": 139058092.81223217,
-    "young_pa": 30950211242.273342,
-    "poisson": 0.24326822000039042,
-    "strain_at_peak": 0.0047447872751545,
-    "confining_max_error": 0.012524243585327888,
-    "breaks_tension": 128,
-    "breaks_shear": 17,
+    "sigma1_peak_pa": 149125200.44279698,
+    "deviator_peak_pa": 139125200.44279698,
+    "young_pa": 30953106538.315002,
+    "poisson": 0.24324810156662607,
+    "strain_at_peak": 0.004744790176218132,
+    "confining_max_error": 0.011470879724037042,
+    "breaks_tension": 124,
+    "breaks_shear": 14,
     "consolidation_steps": 880,
     "particles": 348,
     "bonds": 749,
     "steps": 8400,
-    "timestep_s": 2.995905645679008e-07,
+    "timestep_s": 2.9959089468740367e-07,
 }
 
 
