@@ -28,7 +28,7 @@ HISTORY_LOST_FRACTION = 0.1
 #: laws are linear), and a step at 0.8 of the limit tolerates omega_max growing 25 %;
 #: a count is exact on any number of ranks, so every rank decides alike.  On the
 #: default UCS test it fires twice, as broken bonds' contacts close (the limit had not
-#: fallen; about 2 % of the test's time)
+#: fallen; 5 % of the test's time)
 STABILITY_RECHECK_FRACTION = 0.05
 #: steps between re-checks: a count costs about 1 ms on 10,000 balls (under 0.5 % of
 #: 100 steps), and a step 5 % over the limit takes thousands of steps to blow up
