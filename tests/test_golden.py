@@ -1,7 +1,11 @@
 """Golden regression: small UCS, Brazilian and triaxial tests pinned to the values the code
 gives (first pinned at 9762d71; re-pinned on 2026-12-15 for the new engine: objective
 bonds, the time step from the packing's stability limit and the loading rate as a strain
-per P-wave transit, which change every figure by design).
+per P-wave transit, which change every figure by design; re-pinned on 2026-12-15 again
+for the hyperelastic bond (issue 10) and for the stability limit re-checked as contacts
+close, which lowered the small UCS test's and the triaxial test's steps by 0.38 % and
+0.004 %; and once more for the cheaper quaternion arithmetic of f7096c2, whose last
+bits move these small brittle specimens' peaks by up to 0.5 %).
 
 The DEM is deterministic (bit-identical from run to run), so a refactor that changes no
 physics reproduces every integer exactly and every stress and modulus to rounding.  A
@@ -30,46 +34,46 @@ DISC = [("specimen.shape", "disc"), ("specimen.resolution", 8), ("specimen.seed"
         ("test.progress_every", 0)]
 
 UCS = {
-    "ucs_pa": 69343751.51320292,
-    "young_pa": 29009264688.13838,
-    "young_secant_pa": 28581002273.663918,
-    "poisson": 0.210278009159461,
-    "strain_at_peak": 0.0027004804615179054,
-    "breaks_tension": 64,
+    "ucs_pa": 69273326.3436463,
+    "young_pa": 28995941301.91903,
+    "young_secant_pa": 28583060013.716198,
+    "poisson": 0.20927722992357867,
+    "strain_at_peak": 0.002698233210837553,
+    "breaks_tension": 61,
     "breaks_shear": 8,
     "particles": 348,
     "bonds": 749,
     "steps": 5240,
-    "timestep_s": 3.466901606354764e-07,
+    "timestep_s": 3.4538656452740377e-07,
 }
 
 BTS = {
-    "bts_pa": 30888554.854449663,
-    "peak_load_n": 60649.535631715255,
+    "bts_pa": 31062984.362337206,
+    "peak_load_n": 60992.02716955825,
     "diametral_strain_at_peak": 0.0030474491122262073,
     "jaw_balls": 17,
     "breaks_tension": 28,
     "breaks_shear": 3,
     "particles": 201,
     "bonds": 399,
-    "steps": 4120,
+    "steps": 4080,
     "timestep_s": 2.651655608919627e-07,
 }
 
 TRIAXIAL_10MPA = {
-    "sigma1_peak_pa": 149075982.50455138,
-    "deviator_peak_pa": 139075982.50455138,
-    "young_pa": 30941290092.57485,
-    "poisson": 0.243325467449915,
-    "strain_at_peak": 0.004744967920236822,
-    "confining_max_error": 0.020230268171969046,
-    "breaks_tension": 121,
-    "breaks_shear": 15,
+    "sigma1_peak_pa": 149125200.44279698,
+    "deviator_peak_pa": 139125200.44279698,
+    "young_pa": 30953106538.315002,
+    "poisson": 0.24324810156662607,
+    "strain_at_peak": 0.004744790176218132,
+    "confining_max_error": 0.011470879724037042,
+    "breaks_tension": 124,
+    "breaks_shear": 14,
     "consolidation_steps": 880,
     "particles": 348,
     "bonds": 749,
     "steps": 8400,
-    "timestep_s": 2.9960200559056686e-07,
+    "timestep_s": 2.9959089468740367e-07,
 }
 
 
