@@ -42,6 +42,6 @@ MAX_BREAKS_PER_STEP = 4096
 #: LLVM fast-math flags of the pair kernels (False = strict IEEE).  Kept strict: the
 #: blow-up guard relies on NaN comparisons, and the same bits on every rank need the
 #: same evaluation order; FMA contraction measured no clear gain here.
-#: numba caches a kernel by its own file, so after changing a value in this module
-#: clear NUMBA_CACHE_DIR (``make clean``) or the old value stays compiled in.
+#: (numba caches a kernel by its own file only; bpmpipe.dem.numba_cache gives every
+#: version of these modules its own cache, so a changed value here is compiled in.)
 PAIR_FASTMATH = False
