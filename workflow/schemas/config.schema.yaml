@@ -143,6 +143,19 @@ properties:
           young: {type: number, exclusiveMinimum: 0, default: 0.03}
           poisson: {type: number, exclusiveMinimum: 0, default: 0.15}
 
+  convergence:
+    # `snakemake convergence`: the pick at these resolutions on this many fresh seeds
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      resolutions:
+        type: array
+        minItems: 2
+        items: {type: number, minimum: 6}
+        default: [10, 13.5, 17, 20]
+      seeds: {type: integer, minimum: 2, default: 3}
+
   run:
     type: object
     additionalProperties: false

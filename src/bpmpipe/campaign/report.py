@@ -227,6 +227,7 @@ SECTIONS = {
     "calibration": "the pick and its predictions",
     "validation": "the validation runs",
     "cracks": "crack patterns at the calibrated parameters",
+    "specimens": "specimen profiles and the resolution the calibration holds at",
     "provenance": "provenance",
 }
 
@@ -282,6 +283,7 @@ def build_report(layout, seeds):
     body += _section("calibration", _calibration_section(optimum, layout))
     body += _section("validation", _validation_section(validation))
     body += _section("cracks", _crack_section(validation, layout))
+    body += _section("specimens", _specimen_section(layout, seeds))
     body += _section("provenance", _provenance_section(dataset, record))
     return ("<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
             "<meta name='viewport' content='width=device-width, initial-scale=1'>"
@@ -744,6 +746,50 @@ def _crack_section(validation, layout):
             "<p>Broken bonds of each validation run at the place and moment each broke "
             "(red tension, blue shear), over the specimen as packed, seen from two sides; "
             "the load is vertical.</p>", "<div class='figures'>", *parts, "</div>"]
+
+
+def _specimen_section(layout, seeds):
+    """Profiles of the validation specimens (:mod:`bpmpipe.specimen.check`) and the
+    resolution the calibration holds at, with the measured trend when ``bpmpipe
+    convergence`` has run (:mod:`bpmpipe.campaign.convergence`; an optional file, not an
+    input of the report rule: rerun the report after it)."""
+    from bpmpipe.campaign.convergence import convergence_figure, convergence_path
+    from bpmpipe.specimen.check import profiles, verdict
+    from bpmpipe.specimen.plots import profile_figure
+
+    present = [seed for seed in seeds if Path(layout.specimen(seed)).exists()]
+    specimens = [load_specimen(layout.specimen(seed)) for seed in present]
+    parts = ["<h2>Specimens and resolution</h2>"]
+    if present:
+        profs = [profiles(specimen) for specimen in specimens]
+        figure = profile_figure(profs, [f"seed {seed}" for seed in present])
+        verdicts = [verdict(prof) for prof in profs]
+        rows = "".join(
+            f"<li>seed {seed}: worst height slice coordination "
+            f"{v['coordination_worst']:+.1%}, contact overlap {v['overlap_worst']:+.1%} "
+            f"off the interior; ends seated on {v['seated_coverage_min']:.0%}: "
+            f"{'uniform' if v['uniform'] else 'not uniform'}</li>"
+            for seed, v in zip(present, verdicts, strict=True))
+        parts += ["<figure class='wide'>" + _image(figure_png(figure), "specimen profiles")
+                  + "</figure>",
+                  "<p>Coordination, contact overlap and porosity of the validation "
+                  "specimens per 5 % height slice (relative to the middle half, shaded: "
+                  "the verdict's tolerance), and the coordination per equal-area radial "
+                  "shell "
+                  "(<code>bpmpipe specimen check</code>).</p>", f"<ul>{rows}</ul>"]
+    path = Path(convergence_path(layout))
+    if path.exists():
+        result = json.loads(path.read_text())
+        parts += [f"<p>{_e(result['statement'])}</p>", "<figure class='wide'>"
+                  + _image(figure_png(convergence_figure(result)), "resolution convergence")
+                  + "</figure>"]
+    else:
+        where = f" {float(specimens[0].attrs['resolution']):g}" if specimens else ""
+        parts.append(f"<p>The calibration holds at the resolution it was made at{where} "
+                     "(<code>specimen.resolution</code>); its trend with resolution was not "
+                     "measured: run <code>snakemake convergence</code> "
+                     "(<code>bpmpipe convergence</code>) and rebuild the report.</p>")
+    return parts
 
 
 def _provenance_section(dataset, record):

@@ -17,6 +17,7 @@ from bpmpipe.cli.options import (
 )
 from bpmpipe.cli.performance import cmd_bench, cmd_warmup
 from bpmpipe.cli.ranks import rank_and_size
+from bpmpipe.cli.specimen import register as register_specimen
 from bpmpipe.errors import FileInputError, InputError, SimulationError
 
 
@@ -108,6 +109,7 @@ def build_parser():
     _add_performance(sub)
     _add_lab_tests(sub)
     register_lab_data(sub)
+    register_specimen(sub)
     return parser
 
 

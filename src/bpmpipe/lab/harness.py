@@ -10,6 +10,7 @@ from bpmpipe.dem.bonds import BondedPairs
 from bpmpipe.dem.model import Laws, Model
 from bpmpipe.dem.state import Particles
 from bpmpipe.errors import InputError
+from bpmpipe.specimen.check import profiles, verdict
 
 
 @dataclass
@@ -23,14 +24,27 @@ class TestResult:
 
 def run_record(specimen, model, start):
     """The bookkeeping responses every virtual test reports: specimen size, steps, wall
-    time since ``start`` (a :func:`time.perf_counter` reading) and time step."""
-    return {
+    time since ``start`` (a :func:`time.perf_counter` reading), time step and, for a
+    cylinder (whose ends the platens load), the specimen check
+    (:func:`bpmpipe.specimen.check.verdict`): ``specimen_coordination_worst``,
+    ``specimen_overlap_worst``, ``specimen_seated_coverage`` and ``specimen_uniform``
+    (1 or 0)."""
+    record = {
         "particles": int(specimen.count),
         "bonds": int(len(specimen.bond_a)),
         "steps": int(model.step_count),
         "wall_s": time.perf_counter() - start,
         "timestep_s": float(model.dt),
     }
+    if specimen.attrs.get("shape", "cylinder") == "cylinder":
+        check = verdict(profiles(specimen))
+        record.update({
+            "specimen_coordination_worst": check["coordination_worst"],
+            "specimen_overlap_worst": check["overlap_worst"],
+            "specimen_seated_coverage": check["seated_coverage_min"],
+            "specimen_uniform": int(check["uniform"]),
+        })
+    return record
 
 
 def build_model(specimen, params, walls=None, domain=None):
