@@ -61,8 +61,6 @@ test-slow: setup
 # local ci campaign (docs/slurm.md); fails if no SLURM is up.  On one machine, as root:
 #   bash ci/slurm-up.sh && make test-slurm; bash ci/slurm-down.sh
 test-slurm: setup
-	$(BIN)/python -c 'import snakemake_executor_plugin_slurm' 2>/dev/null \
-	  || $(BIN)/python -m pip install --quiet -e '.[test,mpi,slurm]'
 	BPMPIPE_REQUIRE_SLURM=1 $(BIN)/python -m pytest -m slurm -s tests/slurm
 
 lint: setup
