@@ -77,6 +77,14 @@ RESPONSE_META = {
     "post_peak_modulus_pa": ("Pa", "slope of the descending post-peak branch"),
     "residual_pa": ("Pa", "residual strength (post-peak plateau); NaN without a plateau"),
     "sigma_ci_breaks_pa": ("Pa", "stress at which bond breaks reach 1% of those at peak"),
+    # the specimen check of a cylinder (bpmpipe.specimen.check.verdict)
+    "specimen_coordination_worst": ("1", "bonds per ball of the worst 5% height slice, "
+                                    "relative to the interior's, minus 1"),
+    "specimen_overlap_worst": ("1", "mean contact overlap of the worst 5% height slice, "
+                               "relative to the interior's, minus 1"),
+    "specimen_seated_coverage": ("1", "smaller end's fraction of area seated on its plane"),
+    "specimen_uniform": ("1", "1 if every profile of the specimen check is within its "
+                         "tolerance, else 0"),
 }
 # the comparable curve features (the one list the lab and the model are compared on), so
 # that a campaign's dataset carries every one the runs report
