@@ -290,12 +290,18 @@ def test_report_units_helper():
 def test_runs_and_status_list_every_run(reached):
     campaign, layout = reached
     table = run_table(layout.root)
-    assert len(table) == len(campaign.design_table()) + len(planned_seeds(layout.optimum))
+    extremes = planned_extreme_runs(layout.optimum)
+    assert len(table) == (len(campaign.design_table()) + len(planned_seeds(layout.optimum))
+                          + len(extremes))
+    assert sorted(table[table["kind"] == "extreme"]["run"]) == sorted(
+        f"extreme_{end}_s{seed}" for end, seed in extremes)
     assert table.set_index("run").loc["a03", "status"] == "failed"
     status = campaign_status(layout.root)
     assert status["runs"]["design"]["failed"] == 1
     assert status["runs"]["validation"] == {"total": 2, "done": 2, "failed": 0,
                                             "remaining": 0, "retry": 0}
+    assert status["runs"]["extreme"]["total"] == len(extremes)
+    assert status["runs"]["extreme"]["done"] == len(extremes)
     assert status["complete"]
 
 

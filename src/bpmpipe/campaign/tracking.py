@@ -23,8 +23,13 @@ import pandas as pd
 from bpmpipe.campaign.collect import STATUS_DONE
 from bpmpipe.campaign.config import pool_size
 from bpmpipe.campaign.design import factor_names, read_design, validation_seeds
-from bpmpipe.campaign.layout import CampaignLayout
-from bpmpipe.campaign.optimize import planned_seeds, validation_settings
+from bpmpipe.campaign.layout import CampaignLayout, failure_record
+from bpmpipe.campaign.optimize import (
+    extreme_settings,
+    planned_extreme_runs,
+    planned_seeds,
+    validation_settings,
+)
 from bpmpipe.campaign.simulate import read_error
 from bpmpipe.data.runfile import read_run
 from bpmpipe.data.yamlio import load_yaml
@@ -47,7 +52,8 @@ RESPONSE_COLUMNS = {"ucs_mpa": ("ucs_pa", 1e-6), "young_gpa": ("young_pa", 1e-9)
 
 
 def run_table(root):
-    """One row per run of a campaign (design runs, then validation runs).
+    """One row per run of a campaign (design runs, validation runs, then the runs at the
+    solution family's extremes).
 
     Parameters
     ----------
@@ -57,7 +63,8 @@ def run_table(root):
     Returns
     -------
     pandas.DataFrame
-        Columns ``run``, ``kind`` (design / validation), ``point_type``, ``seed``, one
+        Columns ``run``, ``kind`` (design / validation / extreme), ``point_type``
+        (for an extreme run ``extreme-low`` or ``extreme-high``), ``seed``, one
         per factor (natural units), ``status``, ``retry``, ``ucs_mpa``, ``young_gpa``,
         ``poisson``, ``wall_s``, ``reason``.
 
@@ -75,10 +82,21 @@ def run_table(root):
     seeds, pick = validation_plan(layout, design)
     validation_outcomes = {seed: _outcome(layout.validation_run(seed),
                                           layout.validation_failure(seed)) for seed in seeds}
-    return runs_frame(design, design_outcomes, seeds, pick, validation_outcomes)
+    extremes = [(end, seed, extreme_settings(layout.optimum, end),
+                 _outcome(layout.extreme_run(end, seed),
+                          failure_record(layout.extreme_run(end, seed))))
+                for end, seed in _planned_extremes(layout)]
+    return runs_frame(design, design_outcomes, seeds, pick, validation_outcomes, extremes)
 
 
-def runs_frame(design, design_outcomes, seeds, pick, validation_outcomes):
+def _planned_extremes(layout):
+    """(end, seed) of the extreme runs of the optimum's plan (none before it exists)."""
+    if not Path(layout.optimum).exists():
+        return []
+    return planned_extreme_runs(layout.optimum)
+
+
+def runs_frame(design, design_outcomes, seeds, pick, validation_outcomes, extremes=()):
     """The table of :func:`run_table` from the outcome of each run.
 
     Parameters
@@ -93,6 +111,9 @@ def runs_frame(design, design_outcomes, seeds, pick, validation_outcomes):
         Factor settings of the validation runs ({} before the optimum exists).
     validation_outcomes : Mapping[int, dict]
         Seed -> outcome.
+    extremes : Sequence[tuple]
+        (end, seed, factor settings, outcome) of each run at an extreme of the solution
+        family.
     """
     factors = factor_names(design)
     rows = []
@@ -108,6 +129,10 @@ def runs_frame(design, design_outcomes, seeds, pick, validation_outcomes):
         entry |= pick
         entry |= validation_outcomes[seed]
         rows.append(entry)
+    for end, seed, settings, outcome in extremes:
+        entry = {"run": f"extreme_{end}_s{seed}", "kind": "extreme",
+                 "point_type": f"extreme-{end}", "seed": seed}
+        rows.append(entry | settings | outcome)
     columns = ["run", "kind", "point_type", "seed", *factors, "status", "retry",
                *RESPONSE_COLUMNS, "reason"]
     return pd.DataFrame(rows, columns=columns)
@@ -202,7 +227,7 @@ def campaign_status(root):
     layout = CampaignLayout(root)
     table = run_table(root)
     runs = {}
-    for kind in ("design", "validation"):
+    for kind in ("design", "validation", "extreme"):
         part = table[table["kind"] == kind]
         runs[kind] = {
             "total": len(part),
