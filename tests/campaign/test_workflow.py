@@ -72,17 +72,25 @@ def finished_files(layout):
 
 
 def interrupt_after(root, layout, runs_done, signum, name, check_refused=False):
-    """Start the campaign, wait for ``runs_done`` run files, send ``signum`` to the group.
+    """Start the campaign, wait for ``runs_done`` run files (and one of this start) while
+    Snakemake holds its lock, send ``signum`` to the group.
 
     Returns the files that existed :data:`SETTLED` seconds before the signal, with their
     stamps just before it (Snakemake touches an output when it registers the job as
     finished): they must never be redone.  With ``check_refused``, a second campaign
     started meanwhile in the same folder must be refused.
     """
+    def runs():
+        return len(list((layout.root / "runs").glob("*.nc")))
+
+    # at least one run of this start, and Snakemake holding its lock: an earlier phase
+    # may have gone past ``runs_done`` (a Ctrl-C that Snakemake was slow to act on)
+    target = max(runs_done, runs() + 1)
+    locks = root / ".snakemake" / "locks"
     with open(root / f"{name}.log", "w") as log:
         process = start(root, log)
         deadline = time.monotonic() + CAMPAIGN_TIMEOUT
-        while len(list((layout.root / "runs").glob("*.nc"))) < runs_done:
+        while runs() < target or not any(locks.glob("*.lock")):
             assert process.poll() is None, "campaign ended before the interruption"
             assert time.monotonic() < deadline
             time.sleep(0.5)
