@@ -9,7 +9,7 @@ One copy of the workflow runs the ci campaign (config/ci.yaml) with every test a
 MPI job (tests/slurm/ci_slurm.yaml) through profiles/slurm/run.py, the documented
 command that starts and resumes it, in this order:
 
-1. one run is made to fail on the cluster (its MPI launcher replaced by `false`): the
+1. one run is made to fail on the cluster (run.mpi_launcher set to `false`): the
    campaign exits non-zero naming the job's SLURM log, which exists, and the run's
    failure record is written;
 2. the whole campaign is started and interrupted by SIGINT (Ctrl-C) after some runs:
@@ -203,8 +203,10 @@ def campaign(tmp_path_factory):
 
 def test_a_job_failing_on_the_cluster_is_reported_with_its_slurm_log(campaign):
     target = f"results/{CAMPAIGN}/runs/{FAILING_RUN}.nc"
+    (campaign.root / "failing.yaml").write_text("run:\n  mpi_launcher: 'false'\n")
     process = campaign.start("failing", [target], [
-        *SLURM_ARGS, "--set-resources", "simulate:mpi=false", "simulate:cpus_per_task=1"])
+        "--configfile", "config/ci.yaml", "tests/slurm/ci_slurm.yaml", "failing.yaml",
+        *SLURM_ARGS[3:]])
     code = process.wait(timeout=TIMEOUT)
     text = campaign.log("failing")
     assert code != 0, text[-3000:]
