@@ -25,3 +25,21 @@ def write_campaign(folder, tolerance=None):
     (folder / "optimum.json").write_text(json.dumps(
         {"reachable": True, "pick": {"natural": PICK, "coded": {}}}))
     return folder
+
+
+def hand_signature(effect, kind, scale, tests="ucs"):
+    """A signature over the features of ``tests``: every feature moves by ``scale`` of a
+    typical size at the largest level 1 (half at 0.5), with a small diagonal
+    uncertainty (the diagnosis needs only its form)."""
+    import numpy as np
+
+    from bpmpipe.effects.runs import feature_names, parse_tests
+    from bpmpipe.effects.signature import Signature
+
+    names = feature_names(parse_tests(tests))
+    size = np.array([1e8 if n.endswith("_pa") else 1e-3 if "strain" in n else 0.05
+                     for n in names])
+    change = np.stack([scale * size, 2 * scale * size])
+    cov = np.stack([np.diag((0.1 * scale * size) ** 2), np.diag((0.2 * scale * size) ** 2)])
+    return Signature(effect, kind, tuple(names), [0.5, 1.0], change, cov,
+                     np.zeros(len(names)), 3)

@@ -1,5 +1,6 @@
-"""``bpmpipe gap`` (the sim-to-real gap of a campaign on lab data) and ``bpmpipe
-synth-lab`` (pseudo-lab data whose effect is withheld).  See docs/gap.md.
+"""``bpmpipe gap`` (the sim-to-real gap of a campaign on lab data), ``bpmpipe
+synth-lab`` (pseudo-lab data whose effect is withheld) and ``bpmpipe gap-benchmark``
+(the diagnosis scored blind on cases drawn from a seed).  See docs/gap.md.
 
 Options are checked before any run starts: bad input is one line naming the option,
 exit 2, nothing written.
@@ -9,6 +10,7 @@ from pathlib import Path
 
 from bpmpipe.cli.options import check_out, print_json, say
 from bpmpipe.errors import InputError
+from bpmpipe.gap.benchmark import DEFAULT_SIZES
 
 
 def register(sub):
@@ -56,6 +58,44 @@ def register(sub):
     synth.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     synth.set_defaults(func=cmd_synth_lab)
 
+    bench = sub.add_parser("gap-benchmark", help="the gap diagnosis scored blind on "
+                           "pseudo-lab cases drawn from a seed (resumable; docs/gap.md)")
+    bench.add_argument("--campaign", required=True, metavar="DIR",
+                       help="campaign results folder (results/<campaign>)")
+    bench.add_argument("--signatures", metavar="DIR", default=None,
+                       help="folder of the library's signature files (default "
+                            "<campaign>/signatures)")
+    bench.add_argument("--seed", type=int, required=True, metavar="S",
+                       help="draws the cases (fixed by S alone)")
+    bench.add_argument("--out", required=True, metavar="DIR",
+                       help="benchmark folder (plan, key, data, diagnoses, scores)")
+    for option, help_text in (("effect-cases", "cases with library effects"),
+                              ("pairs", "of which pairs of effects"),
+                              ("controls", "cases with no effect"),
+                              ("out-of-library", "cases with a mechanism the library "
+                                                 "lacks")):
+        name = option.replace("-", "_")
+        bench.add_argument(f"--{option}", type=int, default=None, metavar="N",
+                           help=f"{help_text} (default {DEFAULT_SIZES[name]})")
+    bench.add_argument("--replicates", type=int, default=3, metavar="N",
+                       help="lab specimens per test of each case (default 3)")
+    bench.add_argument("--seeds", type=int, default=5, metavar="N",
+                       help="fresh packings of the diagnosing model (default 5)")
+    bench.add_argument("--own-resolution", action="store_true",
+                       help="make the data at the campaign's own resolution (what the "
+                            "model mismatch costs, compared with the default)")
+    step = bench.add_mutually_exclusive_group()
+    step.add_argument("--plan-only", action="store_true",
+                      help="draw the cases and write the plan and key, then stop")
+    step.add_argument("--case", metavar="ID", default=None,
+                      help="make and diagnose one planned case (c000, ...), then stop")
+    step.add_argument("--score-only", action="store_true",
+                      help="score the cases diagnosed so far")
+    bench.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    bench.add_argument("--json", action="store_true",
+                       help="print the scores as one JSON object")
+    bench.set_defaults(func=cmd_gap_benchmark)
+
 
 def cmd_gap(args):
     from bpmpipe.effects.measure import CalibratedModel
@@ -99,4 +139,58 @@ def cmd_synth_lab(args):
     synth_lab(model, list(zip(args.effect, args.level, strict=True)), tests,
               replicates=args.replicates, seed=args.seed, out=args.out, key=args.key,
               resolution=args.resolution, raw=args.raw, progress=None if args.quiet else say)
+    return 0
+
+
+def cmd_gap_benchmark(args):
+    from bpmpipe.effects.measure import CalibratedModel
+    from bpmpipe.gap import benchmark
+    from bpmpipe.gap.confusion import confusion_text
+    from bpmpipe.gap.diagnose import read_signatures
+
+    for option in ("replicates", "seeds"):
+        if getattr(args, option) < (1 if option == "replicates" else 2):
+            raise InputError(f"--{option}", getattr(args, option),
+                             "at least 1" if option == "replicates" else "at least 2")
+    if args.seed < 0:
+        raise InputError("--seed", args.seed, ">= 0")
+    progress = None if args.quiet else say
+    if args.score_only:
+        scores = benchmark.score_benchmark(args.out)
+    else:
+        model = CalibratedModel.from_campaign(args.campaign)
+        folder = Path(args.signatures) if args.signatures else \
+            model.layout.root / "signatures"
+        if not folder.is_dir():
+            raise InputError("--signatures", str(folder), "a folder of signature files "
+                             "(`make signatures` writes <campaign>/signatures)")
+        signatures = read_signatures(folder)
+        sizes = {name: getattr(args, name) for name in DEFAULT_SIZES}
+        if args.plan_only or args.case:
+            layout = benchmark.BenchmarkLayout(Path(args.out))
+            if not layout.plan.exists():
+                benchmark.plan(model, signatures, args.out, seed=args.seed,
+                               replicates=args.replicates, seeds=args.seeds,
+                               own_resolution=args.own_resolution, progress=progress,
+                               **sizes)
+            if args.case:
+                benchmark.run_case(model, signatures, args.out, args.case,
+                                   progress=progress)
+            return 0
+        scores = benchmark.run_benchmark(
+            model, signatures, args.out, seed=args.seed, replicates=args.replicates,
+            seeds=args.seeds, own_resolution=args.own_resolution, progress=progress,
+            **sizes)
+    if args.json:
+        print_json(scores)
+    else:
+        print(confusion_text(scores["confusion"]))
+        low, high = scores["top1_wilson95"]
+        print(f"top-1 {scores['top1_accuracy']:.3f} (Wilson 95 % {low:.3f}-{high:.3f}) "
+              f"over {scores['effect_cases']} effect cases; false alarms "
+              f"{scores['false_alarm_rate']:.3f} over {scores['controls']} controls; "
+              f"unexplained {scores['unexplained_rate']:.3f} over "
+              f"{scores['out_of_library']} out-of-library cases; eta coverage "
+              f"{scores['eta_coverage']:.3f} (n {scores['eta_coverage_n']}); median "
+              f"held-out shrink {scores['median_shrink']}; wall {scores['wall_s']:.0f} s")
     return 0

@@ -88,10 +88,13 @@ def _determined_by_all(residual, signatures, cannot):
     return residual.select(keep) if keep else None
 
 
-def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, progress=None):
+def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, runs=None,
+             progress=None):
     """Diagnose the gap of ``model`` (a :class:`~bpmpipe.effects.measure.CalibratedModel`)
     on the lab data at ``lab_path`` with the library's ``signatures``; write
-    ``out/gap.json`` and ``out/gap_map.png`` and return the JSON-able result."""
+    ``out/gap.json`` and ``out/gap_map.png`` and return the JSON-able result.  The runs
+    are cached in ``runs`` (default ``out/runs``): diagnoses of one campaign sharing a
+    folder share the calibrated model's runs on the same fresh seeds."""
     out = Path(out)
     data = read_labdata(lab_path)
     tests = tests_of(data)
@@ -109,7 +112,7 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, progress=None
 
     first = max(campaign_seeds(model.layout), default=0) + SEED_OFFSET
     fresh = list(range(first, first + seeds))
-    store = model.store(out / "runs", progress)
+    store = model.store(Path(runs) if runs else out / "runs", progress)
     base = measure_setting(store, model.params, (), fresh, tests)
     names = feature_names(tests)
     diagnostic = [n for n in names if n not in TARGET_FEATURES]

@@ -1,0 +1,175 @@
+"""The blind benchmark of the gap diagnosis: the case draws (fixed by the seed, levels
+between the detection threshold and the largest level, never a measured level, half
+raw), the detection threshold against its closed form, the key guard, and a reduced
+benchmark end to end through the command line on a tiny campaign."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from bpmpipe.cli.main import main
+from bpmpipe.data.provenance import provenance
+from bpmpipe.effects.signature import write_signature
+from bpmpipe.errors import InputError
+from bpmpipe.gap import benchmark
+from bpmpipe.gap.benchmark import KeyGuard, detection_threshold, draw_cases
+from bpmpipe.params import resolve
+from tiny_campaign import hand_signature, write_campaign
+
+SIGNATURES = {name: hand_signature(name, "physical", scale) for name, scale in
+              (("flaws", 0.2), ("heterogeneity", -0.3), ("interlocking", 0.1))}
+THRESHOLDS = {"flaws": 0.2, "heterogeneity": 0.3, "interlocking": None}
+SIZES = {"effect_cases": 12, "pairs": 4, "controls": 5, "out_of_library": 3}
+
+
+def test_cases_are_fixed_by_the_seed_alone():
+    one = draw_cases(7, THRESHOLDS, SIGNATURES, 4, **SIZES)
+    assert one == draw_cases(7, THRESHOLDS, SIGNATURES, 4, **SIZES)
+    assert one != draw_cases(8, THRESHOLDS, SIGNATURES, 4, **SIZES)
+    assert [c.ident for c in one] == [f"c{n:03d}" for n in range(20)]
+
+
+def test_the_draws_follow_the_rules():
+    cases = draw_cases(3, THRESHOLDS, SIGNATURES, 4, **SIZES)
+    effects = [c for c in cases if c.in_library and c.mechanisms]
+    assert len(effects) == 12 and sum(len(c.mechanisms) == 2 for c in effects) == 4
+    assert sum(not c.mechanisms for c in cases) == 5
+    outside = [c for c in cases if not c.in_library]
+    assert len(outside) == 3 and all(c.mechanisms[0][0] == "grain_mix" for c in outside)
+    assert sum(c.raw for c in cases) == 10  # half brought in as raw records
+    assert {c.member for c in cases} <= {-1, 0, 1, 2, 3}
+    for case in effects:
+        for name, eta in case.mechanisms:
+            assert name != "interlocking"  # not detectable: never drawn
+            sig = SIGNATURES[name]
+            assert THRESHOLDS[name] <= eta <= sig.max_level
+            assert min(abs(eta - sig.levels)) > benchmark.LEVEL_CLEARANCE * sig.max_level
+
+
+def test_no_detectable_effect_is_refused():
+    with pytest.raises(InputError, match="detectable"):
+        draw_cases(1, {"flaws": None}, SIGNATURES, 0, **SIZES)
+
+
+def test_the_detection_threshold_of_a_linear_signature():
+    # the change is linear in eta (eta s, s its slope): with sd = k |s| per feature the
+    # norm is eta sqrt(F) / k, so the threshold is DETECTION_NORM k / sqrt(F) (0.5 here)
+    # to within one grid step
+    sig = SIGNATURES["flaws"]
+    slope = sig.change[1] / sig.levels[1]
+    k = math.sqrt(len(sig.features)) / (2 * benchmark.DETECTION_NORM)
+    noise = dict(zip(sig.features, k * np.abs(slope), strict=True))
+    exact = benchmark.DETECTION_NORM * k / math.sqrt(len(sig.features))
+    found = detection_threshold(sig, noise)
+    assert exact <= found <= exact + sig.max_level / benchmark.THRESHOLD_GRID + 1e-12
+    # ten times the noise: not detectable by the largest level
+    assert detection_threshold(sig, {k: 10 * v for k, v in noise.items()}) is None
+
+
+def test_the_key_guard_refuses_the_key_folder_only(tmp_path):
+    key, other = tmp_path / "key", tmp_path / "data"
+    key.mkdir()
+    other.mkdir()
+    (key / "answer.json").write_text("{}")
+    (other / "lab.yaml").write_text("rock: x\n")
+    with KeyGuard(key):
+        assert (other / "lab.yaml").read_text() == "rock: x\n"
+        with pytest.raises(PermissionError, match="answer key"):
+            (key / "answer.json").read_text()
+        with pytest.raises(PermissionError):
+            list(key.iterdir())
+    assert (key / "answer.json").read_text() == "{}"
+
+
+@pytest.fixture(scope="module")
+def reduced(tmp_path_factory):
+    root = tmp_path_factory.mktemp("bench")
+    campaign = write_campaign(root / "campaign")
+    for name in ("flaws", "heterogeneity"):
+        write_signature(SIGNATURES[name], campaign / "signatures" / f"{name}.nc",
+                        provenance(resolve(), seed=1))
+    out = root / "bench"
+    argv = ["gap-benchmark", "--campaign", str(campaign), "--seed", "5", "--out", str(out),
+            "--effect-cases", "1", "--pairs", "0", "--controls", "1",
+            "--out-of-library", "1", "--replicates", "2", "--seeds", "2", "--quiet"]
+    return root, out, argv
+
+
+def test_a_reduced_benchmark_through_the_command_line(reduced, capsys):
+    root, out, argv = reduced
+    assert main([*argv, "--json"]) == 0
+    scores = json.loads(capsys.readouterr().out)
+    assert scores["cases"] == 3 and scores["missing"] == []
+    assert sum(sum(row.values()) for row in scores["confusion"].values()) == 3
+    assert set(scores["confusion"]) == {"none", "out-of-library",
+                                        *[k for k in scores["confusion"]
+                                          if k in ("flaws", "heterogeneity")]}
+    for name in ("top1_accuracy", "false_alarm_rate", "unexplained_rate", "eta_coverage",
+                 "median_shrink", "wall_s", "serial_wall_s"):
+        assert name in scores
+    assert scores["raw_cases"] == 1
+    assert (out / "confusion.png").stat().st_size > 0
+    assert json.loads((out / "benchmark.json").read_text())["confusion"] == \
+        scores["confusion"]
+    # outside the key folder no case is tied to a mechanism: the plan lists the case ids
+    # and the library's thresholds only; the data name nothing
+    key = json.loads((out / "key" / "cases.json").read_text())
+    names = {m[0] for c in key["cases"] for m in c["mechanisms"]}
+    public = json.loads((out / "plan.json").read_text())
+    assert public["cases"] == [c["ident"] for c in key["cases"]]
+    assert "grain_mix" not in json.dumps(public)
+    assert not any(f"{m[1]:.6g}" in json.dumps(public) for c in key["cases"]
+                   for m in c["mechanisms"])
+    for path in (out / "data").rglob("*"):
+        if path.is_file():
+            assert not any(n in path.read_text(errors="replace") for n in names), path
+
+
+def test_a_finished_benchmark_resumes_without_a_run(reduced, capsys):
+    root, out, argv = reduced
+    before = {p: p.stat().st_mtime_ns for p in out.rglob("*.nc")}
+    assert main([*argv, "--json"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert {p: p.stat().st_mtime_ns for p in out.rglob("*.nc")} == before
+    assert again["confusion"] == json.loads((out / "benchmark.json").read_text())["confusion"]
+
+
+def test_the_diagnosis_cannot_read_the_key(reduced, monkeypatch):
+    root, out, argv = reduced
+    import bpmpipe.gap.diagnose as diagnose_module
+
+    def peeking(lab, *args, **kwargs):
+        return json.loads((out / "key" / "cases.json").read_text())
+
+    monkeypatch.setattr(diagnose_module, "diagnose", peeking)
+    ident = json.loads((out / "plan.json").read_text())["cases"][0]
+    (out / "diagnosis" / ident / "gap.json").rename(out / "moved.json")
+    try:
+        with pytest.raises(PermissionError, match="answer key"):
+            benchmark.run_case(benchmark_model(root), [], out, ident)
+    finally:
+        (out / "moved.json").rename(out / "diagnosis" / ident / "gap.json")
+
+
+def benchmark_model(root):
+    from bpmpipe.effects.measure import CalibratedModel
+
+    return CalibratedModel.from_campaign(root / "campaign")
+
+
+@pytest.mark.parametrize("argv, option", [
+    (["--seed", "-1"], "--seed"),
+    (["--seed", "1", "--replicates", "0"], "--replicates"),
+    (["--seed", "1", "--seeds", "1"], "--seeds"),
+    (["--seed", "1", "--controls", "-2"], "--controls"),
+])
+def test_bad_benchmark_input_is_one_line_and_nothing_written(reduced, tmp_path, capsys,
+                                                            argv, option):
+    root = reduced[0]
+    code = main(["gap-benchmark", "--campaign", str(root / "campaign"), *argv,
+                 "--out", str(tmp_path / "b")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and option in err[0], err
+    assert not (tmp_path / "b").exists()
