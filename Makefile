@@ -8,7 +8,7 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 # one BLAS thread per process: runs and ranks are the parallelism (threads only contend)
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: setup browser run run-ci run-ucs signatures figures test test-slow test-slurm lint bench bench-lammps clean
+.PHONY: setup browser run run-ci run-ucs signatures gap gap-benchmark figures test test-slow test-slurm lint bench bench-lammps clean
 
 setup: $(STAMP) browser
 
@@ -38,9 +38,22 @@ CONFIG ?=
 run: setup
 	$(CAMPAIGN_RUN) $(if $(CONFIG),--configfile $(CONFIG))
 
+# PROFILE=profiles/ci runs the next three targets on the tiny CI campaign instead
+PROFILE ?=
+CAMPAIGN_OPTIONS = $(if $(PROFILE),--workflow-profile $(PROFILE)) $(if $(CONFIG),--configfile $(CONFIG))
+
 # every effect's signature of the campaign (docs/signatures.md), resumable
 signatures: setup
-	$(CAMPAIGN_RUN) signatures $(if $(CONFIG),--configfile $(CONFIG))
+	$(CAMPAIGN_RUN) signatures $(CAMPAIGN_OPTIONS)
+
+# the gap diagnosis of the campaign on the lab data its config names (`lab:`; docs/gap.md)
+gap: setup
+	$(CAMPAIGN_RUN) gap $(CAMPAIGN_OPTIONS)
+
+# the gap diagnosis scored blind on cases drawn from gap_benchmark.seed (docs/gap.md),
+# resumable: <campaign>/gap_benchmark/seed_<S>/benchmark.json and confusion.png
+gap-benchmark: setup
+	$(CAMPAIGN_RUN) gap_benchmark $(CAMPAIGN_OPTIONS)
 
 # the tiny campaign of the CI profile, the whole DAG in a few minutes
 run-ci: setup

@@ -119,6 +119,7 @@ localrules:
     optimize,
     validate,
     report,
+    gap_benchmark,
 
 
 rule all:
@@ -144,3 +145,4 @@ include: "workflow/rules/validate.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/convergence.smk"
 include: "workflow/rules/signatures.smk"
+include: "workflow/rules/gap.smk"

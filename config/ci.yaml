@@ -31,3 +31,15 @@ factors:
   bond.tensile_strength: {low: 1.2e+8, high: 3.5e+8}
   bond.cohesion: {low: 1.2e+8, high: 3.5e+8}
   bond.effective_modulus: {low: 7.0e+10, high: 1.5e+11}
+
+# The effect library's signatures of this tiny campaign with the Brazilian test too (it
+# separates platen friction from loading rate), so that the gap benchmark can run on it
+# in well under an hour: `make signatures gap-benchmark PROFILE=profiles/ci`
+# (docs/gap.md).  The gap_benchmark section keeps its defaults (30 effect cases of which
+# 10 pairs, 10 controls, 4 out-of-library cases, seed 0).
+signatures:
+  tests: ucs,bts
+  # the resolution artefact coarsens the specimen to resolution / (1 + eta); at 7 the
+  # smallest allowed resolution, 6, is eta = 1/6
+  levels:
+    resolution: [0.08, 0.16]

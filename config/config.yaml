@@ -175,6 +175,22 @@ validation:
   tolerance: {ucs: 0.05, young: 0.03, poisson: 0.15}
 
 # -------------------------------------------------------------------------------------
+# The sim-to-real gap (docs/gap.md), after `make signatures`:
+#   make gap            the calibrated model diagnosed on the lab data set `lab` names
+#   make gap-benchmark  the diagnosis scored blind on cases drawn from gap_benchmark.seed
+# -------------------------------------------------------------------------------------
+lab: config/lab/lac_du_bonnet.yaml
+gap_benchmark:
+  seed: 0
+  effect_cases: 30     # single effects and pairs of the library's physical effects
+  pairs: 10            # of the effect cases
+  controls: 10         # no effect: the right verdict is `none`
+  out_of_library: 4    # a mechanism only synth-lab has: the right verdict is `unexplained`
+  replicates: 3        # lab specimens per test of each case
+  seeds: 5             # fresh packings of the diagnosing model
+  own_resolution: false  # true: data at the campaign's resolution (default its / 1.1)
+
+# -------------------------------------------------------------------------------------
 # How each virtual test runs.  ranks > 1 runs each test under `mpi_launcher -n ranks`
 # (also inside a SLURM allocation).  Locally each test holds `ranks` cores (threads), so
 # at most cores // ranks tests run at once: never more ranks than cores; ranks above

@@ -11,6 +11,7 @@ from bpmpipe.effects.measure import CalibratedModel, measure_signature
 from bpmpipe.effects.retune import scaled
 from bpmpipe.effects.runs import VirtualTest, parse_tests
 from bpmpipe.lab.ucs import run_ucs
+from bpmpipe.params import resolve
 from bpmpipe.specimen.genesis import make_specimen
 from tiny_campaign import write_campaign
 
@@ -82,6 +83,24 @@ def test_ucs_scales_with_the_strengths_and_e_with_the_moduli(tiny_campaign):
 def test_scaling_by_one_changes_nothing(tiny_campaign):
     model = CalibratedModel.from_campaign(tiny_campaign)
     assert scaled(model.params, 1.0, 1.0) == model.params
+
+
+def test_flat_joint_strengths_scale_only_when_flat_joints_are_installed(tiny_campaign):
+    """A flat-jointed contact's strength is its elements' (docs/flat-joint.md): the
+    re-tuning must scale them, or a fully flat-jointed model never reaches its target."""
+    model = CalibratedModel.from_campaign(tiny_campaign)
+    fj = ("bond.fj_tensile_strength", "bond.fj_cohesion")
+    bonded = scaled(model.params, 2.0, 1.0)
+    assert all(bonded[k] == model.params[k] for k in fj)
+    assert bonded["bond.cohesion"] == 2.0 * model.params["bond.cohesion"]
+    jointed = resolve([("bond.model", "flat_joint"), ("bond.fj_fraction", 0.5)],
+                      base=model.params)
+    both = scaled(jointed, 2.0, 1.0)
+    assert all(both[k] == 2.0 * jointed[k] for k in fj)
+    assert both["bond.tensile_strength"] == 2.0 * jointed["bond.tensile_strength"]
+    none = resolve([("bond.model", "flat_joint"), ("bond.fj_fraction", 0.0)],
+                   base=model.params)
+    assert all(scaled(none, 2.0, 1.0)[k] == none[k] for k in fj)
 
 
 def test_the_re_tuned_level_keeps_the_targets(tiny_campaign, shared):

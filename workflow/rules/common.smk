@@ -89,3 +89,40 @@ def signature_levels(effect):
     """The levels of an effect's signature, as --levels text."""
     levels = SIGNATURES["levels"].get(effect) or default_levels(effect)
     return ",".join(f"{level!r}" for level in sorted(levels))
+
+
+# ---- the gap diagnosis and its blind benchmark (gap.smk)
+LAB_DATA = CAMPAIGN.config["lab"]
+GAP_DIR = f"{CAMPAIGN_DIR}/gap"
+GAP_BENCHMARK = CAMPAIGN.config["gap_benchmark"]
+GAP_BENCHMARK_DIR = (
+    f"{CAMPAIGN_DIR}/gap_benchmark/seed_{GAP_BENCHMARK['seed']}"
+    + ("_own_resolution" if GAP_BENCHMARK["own_resolution"] else "")
+)
+# the case ids the plan draws (c000, ...): known from the sizes alone, so the DAG needs
+# no checkpoint; what each case holds is drawn by the plan job and kept in its key
+GAP_BENCHMARK_CASES = [
+    f"c{n:03d}"
+    for n in range(
+        sum(GAP_BENCHMARK[k] for k in ("effect_cases", "controls", "out_of_library"))
+    )
+]
+GAP_BENCHMARK_OPTIONS = quoted(
+    ["--seed", GAP_BENCHMARK["seed"], "--signatures", SIGNATURE_DIR, "--quiet"]
+    + [
+        f"--{name.replace('_', '-')}={GAP_BENCHMARK[name]}"
+        for name in ("effect_cases", "pairs", "controls", "out_of_library",
+                     "replicates", "seeds")
+    ]
+    + (["--own-resolution"] if GAP_BENCHMARK["own_resolution"] else [])
+)
+
+
+def lab_data(wildcards):
+    """The lab data set of `snakemake gap`, or a clear refusal when the config names none."""
+    if not LAB_DATA:
+        raise WorkflowError(
+            "lab: the campaign config names no lab data set (lab: path/to/lab.yaml, "
+            "docs/lab-data.md); `snakemake gap` diagnoses the model on it"
+        )
+    return LAB_DATA

@@ -182,6 +182,29 @@ properties:
       seeds: {type: integer, minimum: 2, default: 5}
       first_seed: {type: [integer, "null"], minimum: 0, default: null}
 
+  lab:
+    # the rock's lab data set (docs/lab-data.md) that `snakemake gap` diagnoses the
+    # calibrated model on (docs/gap.md); null: none
+    type: [string, "null"]
+    default: null
+
+  gap_benchmark:
+    # `snakemake gap_benchmark`: the gap diagnosis scored blind on pseudo-lab cases
+    # drawn from `seed` (docs/gap.md); needs the signatures
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      seed: {type: integer, minimum: 0, default: 0}
+      effect_cases: {type: integer, minimum: 0, default: 30}
+      pairs: {type: integer, minimum: 0, default: 10}
+      controls: {type: integer, minimum: 0, default: 10}
+      out_of_library: {type: integer, minimum: 0, default: 4}
+      replicates: {type: integer, minimum: 1, default: 3}
+      seeds: {type: integer, minimum: 2, default: 5}
+      # data at the campaign's own resolution (default: the campaign's / 1.1)
+      own_resolution: {type: boolean, default: false}
+
   run:
     type: object
     additionalProperties: false

@@ -8,8 +8,9 @@ sigma_c / c, E_c / E*, kappa).  So a model whose mean UCS and E over paired seed
 UCS_eta and E_eta with an effect at level eta is brought back to the base model's UCS_0
 and E_0 by scaling
 
-* the strengths (``bond.tensile_strength`` and ``bond.cohesion`` together) by
-  UCS_0 / UCS_eta, and
+* the strengths (``bond.tensile_strength`` and ``bond.cohesion`` together, and the flat
+  joints' ``bond.fj_tensile_strength`` and ``bond.fj_cohesion`` when the model has flat
+  joints: a flat-jointed contact's strength is theirs) by UCS_0 / UCS_eta, and
 * the moduli (``bond.effective_modulus``, and ``contact.effective_modulus`` if set: when
   null it follows the bond's) by E_0 / E_eta.
 
@@ -25,6 +26,9 @@ from bpmpipe.params import resolve
 
 #: the strength parameters scaled together (their ratio is kept)
 STRENGTHS = ("bond.tensile_strength", "bond.cohesion")
+#: the flat joints' strengths, scaled with them when flat joints are installed (a model
+#: of parallel bonds only keeps them at their values, so its runs stay the same runs)
+FLAT_JOINT_STRENGTHS = ("bond.fj_tensile_strength", "bond.fj_cohesion")
 #: the modulus parameters scaled together (a null contact modulus follows the bond's)
 MODULI = ("bond.effective_modulus", "contact.effective_modulus")
 #: the calibration targets re-tuning restores, with the response variable of each
@@ -40,10 +44,17 @@ def scaled(params, strength_factor, modulus_factor):
 
     Factors of exactly 1 return the parameters unchanged, bit for bit.
     """
-    overrides = [(key, params[key] * strength_factor) for key in STRENGTHS]
+    strengths = STRENGTHS + (FLAT_JOINT_STRENGTHS if has_flat_joints(params) else ())
+    overrides = [(key, params[key] * strength_factor) for key in strengths]
     overrides += [(key, params[key] * modulus_factor) for key in MODULI
                   if params[key] is not None]
     return resolve(overrides, base=params)
+
+
+def has_flat_joints(params):
+    """True when some bonded pairs get a flat joint (``bond.model`` flat_joint and
+    ``bond.fj_fraction`` > 0)."""
+    return params["bond.model"] == "flat_joint" and params["bond.fj_fraction"] > 0.0
 
 
 # UCS ~ sigma_c and E ~ E_c at fixed ratios (Potyondy & Cundall 2004, section 3)

@@ -419,12 +419,17 @@ def _label_to_spec(label):
     return label
 
 
+def _median(values):
+    return float(np.median(values)) if values else None
+
+
 def score_benchmark(out):
     """Score every diagnosed case of the benchmark in ``out`` against the answer key;
     write ``benchmark.json`` and ``confusion.png``.
 
     Beyond :func:`bpmpipe.gap.score.score`: ``median_shrink`` (held-out, over the effect
-    cases whose top effect was added and re-simulated), ``shrink_n``, ``raw_cases``,
+    cases whose named effect was added and re-simulated) and ``shrink_n``,
+    ``median_shrink_all`` and ``shrink_all_n`` (held out or not), ``raw_cases``,
     ``missing`` (cases not yet diagnosed), ``wall_s`` and ``serial_wall_s``."""
     from bpmpipe.gap.score import score
 
@@ -444,10 +449,12 @@ def score_benchmark(out):
             last_end = max(last_end, wall.stat().st_mtime)
         result = json.loads(layout.gap(case.ident).read_text())
         scored.append({"truth": case.truth(), "result": result})
-        shrink = (result.get("shrink") or {}).get("shrink")
+        measured = result.get("shrink") or {}
+        shrink = measured.get("shrink")
         if case.in_library and case.mechanisms and shrink is not None \
                 and np.isfinite(shrink):
-            shrinks.append(float(shrink))
+            held_out = measured.get("fitted_on", "").startswith("the UCS features")
+            shrinks.append((float(shrink), held_out))
     if not scored:
         raise InputError("benchmark", str(out), "at least one diagnosed case to score")
     scores = score(scored)
@@ -457,8 +464,13 @@ def score_benchmark(out):
         "seeds": public["seeds"], "thresholds": public["thresholds"],
         "not_drawn": public["not_drawn"],
         "raw_cases": sum(bool(e["raw"]) for e in key["cases"]),
-        "median_shrink": float(np.median(shrinks)) if shrinks else None,
-        "shrink_n": len(shrinks),
+        # over the effect cases whose named effect was added and re-simulated: held out
+        # (level fitted on the UCS features, shrink measured on the other tests') and
+        # all (pairs and one-test data measure it on the fitted features)
+        "median_shrink": _median([v for v, held in shrinks if held]),
+        "shrink_n": sum(held for _, held in shrinks),
+        "median_shrink_all": _median([v for v, _ in shrinks]),
+        "shrink_all_n": len(shrinks),
         # the runner-up's shrink would take a second re-tuned re-simulation per case
         "runner_up_shrink": None,
         "missing": missing,
