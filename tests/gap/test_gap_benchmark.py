@@ -173,3 +173,13 @@ def test_bad_benchmark_input_is_one_line_and_nothing_written(reduced, tmp_path, 
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and option in err[0], err
     assert not (tmp_path / "b").exists()
+
+
+def test_the_threshold_counts_only_features_the_attribution_can_use():
+    flaws, other = SIGNATURES["flaws"], hand_signature("heterogeneity", "physical", -0.3)
+    lost = other.features.index("ucs:poisson")
+    other.change[:, lost] = np.nan  # its runs did not determine the Poisson ratio
+    kept = benchmark.attributable([flaws, other], list(flaws.features))
+    assert "ucs:poisson" not in kept and "ucs:peak_pa" in kept
+    # ratios of moduli that are functions of other features are not counted twice
+    assert "ucs:secant_over_tangent" not in kept and "ucs:initial_over_tangent" not in kept

@@ -100,24 +100,46 @@ class Case:
         return {"effects": dict(self.mechanisms), "in_library": self.in_library}
 
 
-def diagnostic_noise(base_values, names, replicates):
-    """Per feature the sd of a lab-minus-model difference of means: the model's seed
-    sd times sqrt(1 / replicates + 1 / seeds), from the base runs ``base_values`` (S, F)
-    on the diagnosis' seeds."""
+def diagnostic_noise(base_values, names, replicates, artefacts=()):
+    """Per feature the sd of a lab-minus-model difference of means as the diagnosis
+    sees it (:mod:`bpmpipe.gap.where`): the model's seed variance times (1 / replicates
+    + 1 / seeds), from the base runs ``base_values`` (S, F) on the diagnosis' seeds,
+    plus the model-form variance of the numerical ``artefacts``."""
+    from bpmpipe.gap.where import model_form_variance
+
     values = np.asarray(base_values, float)
     seeds = values.shape[0]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # a feature NaN on every seed
-        sd = np.nanstd(values, axis=0, ddof=1)
-    return dict(zip(names, sd * math.sqrt(1.0 / replicates + 1.0 / seeds), strict=True))
+        var = np.nanvar(values, axis=0, ddof=1)
+    form = model_form_variance(names, list(artefacts))[0]
+    sd = np.sqrt(var * (1.0 / replicates + 1.0 / seeds) + form)
+    return dict(zip(names, sd, strict=True))
 
 
-def detection_threshold(signature, noise, exclude=()):
+def attributable(signatures, names):
+    """Those of ``names`` the attribution can use: not a function of others
+    (:func:`bpmpipe.gap.where.independent_names`) and determined by every signature of
+    ``signatures`` at every level (finite change), as the diagnosis requires."""
+    from bpmpipe.gap.where import independent_names
+
+    def determined(sig, name):
+        return name in sig.features and bool(np.all(np.isfinite(
+            sig.change[:, sig.features.index(name)])))
+
+    return [n for n in independent_names(names)
+            if all(determined(sig, n) for sig in signatures)]
+
+
+def detection_threshold(signature, noise, features=None):
     """The smallest level at which ``signature``'s change reaches :data:`DETECTION_NORM`
-    in units of ``noise`` (feature -> sd) over its features not in ``exclude`` with a
-    finite positive noise; ``None`` when it does not by its largest level."""
-    usable = [k for k, n in enumerate(signature.features)
-              if n not in exclude and np.isfinite(noise.get(n, np.nan)) and noise[n] > 0]
+    in units of ``noise`` (feature -> sd), over ``features`` (default all of the
+    signature's) with a finite positive noise; ``None`` when it does not by its largest
+    level."""
+    wanted = signature.features if features is None else features
+    usable = [signature.features.index(n) for n in wanted
+              if n in signature.features and np.isfinite(noise.get(n, np.nan))
+              and noise[n] > 0]
     if not usable:
         return None
     sd = np.array([noise[signature.features[k]] for k in usable])
@@ -336,8 +358,12 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
     fresh = list(range(first, first + seeds))
     store = model.store(layout.runs, progress)
     base = measure_setting(store, model.params, (), fresh, tests)
-    noise = diagnostic_noise(base.values, feature_names(tests), replicates)
-    thresholds = {name: detection_threshold(sig, noise, TARGET_FEATURES)
+    names = feature_names(tests)
+    artefacts = [s for s in signatures if s.kind == NUMERICAL]
+    noise = diagnostic_noise(base.values, names, replicates, artefacts)
+    features = attributable(list(physical.values()),
+                            [n for n in names if n not in TARGET_FEATURES])
+    thresholds = {name: detection_threshold(sig, noise, features)
                   for name, sig in physical.items()}
     family = _family(model)
     cases = draw_cases(seed, thresholds, physical, len(family), **sizes)
@@ -345,7 +371,7 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
     public = {"seed": seed, "cases": [c.ident for c in cases], "sizes": sizes,
               "replicates": replicates, "seeds": seeds, "tests": [t.label for t in tests],
               "own_resolution": own_resolution, "detection_norm": DETECTION_NORM,
-              "thresholds": thresholds,
+              "threshold_features": features, "thresholds": thresholds,
               "not_drawn": sorted(e for e, t in thresholds.items() if t is None),
               "campaign": str(model.layout.root),
               "plan_wall_s": time.perf_counter() - start,
