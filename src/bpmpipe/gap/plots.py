@@ -1,5 +1,6 @@
-"""The gap map: features by curve stage, coloured by the standardized discrepancy,
-significant ones marked (PNG, atomic)."""
+"""The figures of the gap diagnosis: the gap map (features by curve stage, coloured by the
+standardized discrepancy, significant ones marked) and the lab-vs-model overlays
+(normalised curves and tangent-modulus profiles); PNG, written atomically."""
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -49,6 +50,71 @@ def plot_gap_map(gap_map, path):
                                                for c in gap_map.cannot_conclude)
         fig.text(0.01, 0.005, text, fontsize=6, wrap=True, va="bottom")
     fig.tight_layout(rect=(0, 0.04 if gap_map.cannot_conclude else 0, 1, 1))
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    return path
+
+
+#: colours of the overlays: the lab's specimens and the model's packings
+LAB_COLOUR, MODEL_COLOUR = "black", "tab:orange"
+
+
+def _finite(*values):
+    """True when every normalising value is finite and not zero."""
+    return all(np.isfinite(v) and v != 0.0 for v in values)
+
+
+def plot_overlay(lab, model, title, path):
+    """Lab against model on one test: left, the curves normalised (stress / peak
+    against strain / strain at peak, each curve by its own peak); right, the tangent-
+    modulus profiles (tangent modulus / E_50, E_50 the ISRM 40-60 % tangent, against
+    stress / peak).  Lab specimens in black, the model's packings in orange.
+
+    Parameters
+    ----------
+    lab, model : sequence of bpmpipe.lab.labplot.PlotCurve
+    title : str
+        The test (``ucs``, ``triaxial_10MPa``).
+    path : str or Path
+
+    Returns
+    -------
+    path
+    """
+    fig = Figure(figsize=(10.0, 4.2), dpi=120)
+    FigureCanvasAgg(fig)
+    curves_ax, profile_ax = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    for curves, colour, who in ((lab, LAB_COLOUR, "lab specimen"),
+                                (model, MODEL_COLOUR, "model packing")):
+        for k, c in enumerate(curves):
+            label = f"{who}s ({len(curves)})" if k == 0 else None
+            first, last = c.span
+            peak = c.features["peak_pa"].value
+            at_peak = c.features["strain_at_peak"].value
+            if _finite(peak, at_peak):
+                curves_ax.plot(c.strain[first: last + 1] / at_peak,
+                               c.stress[first: last + 1] / peak, color=colour, lw=0.8,
+                               alpha=0.8, label=label)
+            e50 = c.features["tangent_at_50_pa"].value
+            if _finite(e50):
+                profile_ax.plot(c.profile.levels, c.profile.tangent / e50, color=colour,
+                                lw=0.8, alpha=0.8, label=label)
+    curves_ax.plot([0.0, 1.0], [0.0, 1.0], color="0.6", lw=0.6, ls=":",
+                   label="linear from zero")
+    curves_ax.set_xlabel("axial strain / strain at peak")
+    curves_ax.set_ylabel("stress / peak (deviator for a triaxial test)")
+    curves_ax.set_xlim(left=0.0)
+    curves_ax.set_ylim(bottom=0.0)
+    curves_ax.set_title(f"{title}: normalised stress-strain curves", fontsize=9)
+    curves_ax.legend(fontsize=7, loc="lower right")
+    profile_ax.axhline(1.0, color="0.6", lw=0.6, ls=":")
+    profile_ax.set_xlim(0.0, 1.0)
+    profile_ax.set_ylim(bottom=0.0)
+    profile_ax.set_xlabel("stress / peak")
+    profile_ax.set_ylabel("tangent modulus / E_50 (40-60 % tangent)")
+    profile_ax.set_title(f"{title}: tangent-modulus profiles", fontsize=9)
+    profile_ax.legend(fontsize=7, loc="lower center")
+    fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
     return path
