@@ -9,13 +9,18 @@ best explains it, and how far the gap shrinks once that effect is added.
    E of the UCS test) are matched by construction and are not evidence.
 2. *Which effect*: the residual attributed to the physical effects' signatures
    (:func:`bpmpipe.gap.attribute.attribute`).
-3. *How far it shrinks*: the named effect at its estimated level, the base factors
+3. *A re-pick first*: when the pick shows a gap, the solution family's two extremes run
+   on the same tests and packings (:mod:`bpmpipe.gap.repick`); when one closes the gap
+   the verdict is ``repick`` (no new effect), whatever the attribution said.
+4. *How far it shrinks*: the named effect at its estimated level, the base factors
    re-tuned to the targets, re-run on other fresh packings; the discrepancy before and
    after.  When the data hold more than one test type, the level is fitted on the UCS
    features alone and the shrink is measured on the other tests' features (held out).
 
 Everything that could not be concluded is listed with its reason
-(``cannot_conclude``), never dropped.
+(``cannot_conclude``), never dropped.  Besides ``gap.json`` and ``gap_map.png`` it
+writes the lab-vs-model overlays (``overlay_<test>.png``, :mod:`bpmpipe.gap.overlay`)
+and the page for people, ``gap.html`` (:mod:`bpmpipe.gap.report`).
 """
 
 import json
@@ -32,6 +37,9 @@ from bpmpipe.effects.signature import read_signature
 from bpmpipe.errors import InputError
 from bpmpipe.gap.attribute import attribute, fit_effect
 from bpmpipe.gap.labtable import lab_table, tests_of
+from bpmpipe.gap.overlay import lab_curves, model_curves, write_overlays
+from bpmpipe.gap.repick import pick_has_gap, try_repick
+from bpmpipe.gap.report import write_gap_report
 from bpmpipe.gap.where import discrepancy
 from bpmpipe.lab.labdata import read_labdata
 
@@ -45,11 +53,6 @@ def read_signatures(folder):
     """Every signature file (``*.nc``) of ``folder``, by name order."""
     paths = sorted(Path(folder).glob("*.nc"))
     return [read_signature(p) for p in paths]
-
-
-def _chi2(gap_map, names):
-    rows = [r for r in gap_map.rows if r["feature"] in names]
-    return float(sum(r["z"] ** 2 for r in rows)), [r["feature"] for r in rows]
 
 
 def _shrink(before, after, names):
@@ -91,7 +94,8 @@ def _determined_by_all(residual, signatures, cannot):
 def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, progress=None):
     """Diagnose the gap of ``model`` (a :class:`~bpmpipe.effects.measure.CalibratedModel`)
     on the lab data at ``lab_path`` with the library's ``signatures``; write
-    ``out/gap.json`` and ``out/gap_map.png`` and return the JSON-able result."""
+    ``out/gap.json``, ``out/gap_map.png``, the overlays and ``out/gap.html`` and return
+    the JSON-able result (gap.json's content)."""
     out = Path(out)
     data = read_labdata(lab_path)
     tests = tests_of(data)
@@ -121,7 +125,7 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, progress=None
               "lab_tests": [t.label for t in tests], "seeds": fresh,
               "where": before.to_json(), "cannot_conclude": cannot + before.cannot_conclude,
               "verdict": "cannot conclude", "kind": "cannot conclude"}
-    attribution = None
+    attribution, attributed = None, None
     if before.residual is None:
         result["cannot_conclude"].append({"what": "attribution", "reason": "no diagnostic "
                                           "feature could be compared on both sides"})
@@ -147,12 +151,20 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, progress=None
                     "tangent profile, thresholds) or another test type would separate "
                     "them"})
             attribution = attribute(residual, usable, seed=seed)
+            attributed = list(residual.names)
             found = attribution.to_json()
             result["cannot_conclude"] += found.pop("cannot_conclude")
             result.update(found)
         result["where"] = before.to_json()
+    result["repick"] = _repick(result, model, store, tests, fresh, base, before, lab,
+                               diagnostic, index, artefacts, physical, attribution,
+                               attributed, seed)
     result["shrink"] = None
-    if attribution is not None and attribution.kind in ("effect", "pair"):
+    if result["repick"]["closes"]:
+        result["cannot_conclude"].append({"what": "shrink", "reason": "a re-pick within "
+                                          "the solution family closes the gap: no effect "
+                                          "to add"})
+    elif attribution is not None and attribution.kind in ("effect", "pair"):
         result["shrink"] = _measure_shrink(model, store, tests, base, before, attribution,
                                            lab, diagnostic, index, artefacts, usable,
                                            first + seeds, seeds, seed)
@@ -164,8 +176,37 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, progress=None
     from bpmpipe.gap.plots import plot_gap_map
 
     plot_gap_map(before, out / "gap_map.png")
-    write_text_atomic(out / "gap.json", json.dumps(plain(result), indent=2) + "\n")
+    result["overlays"] = write_overlays(lab_curves(data, lab_path), model_curves(
+        store, model.params, tests, fresh), out)
+    result = plain(result)
+    write_text_atomic(out / "gap.json", json.dumps(result, indent=2) + "\n")
+    write_gap_report(result, out)
     return result
+
+
+def _repick(result, model, store, tests, seeds, base, before, lab, diagnostic, index,
+            artefacts, physical, attribution, attributed, seed):
+    """The re-pick within the solution family (:mod:`bpmpipe.gap.repick`), tried when
+    the pick shows a gap; when a member closes it, the verdict says so."""
+    if not pick_has_gap(before, attribution):
+        return {"tried": [], "closes": False, "runs": 0, "simulated": 0,
+                "reason": "no significant gap at the pick: nothing for a re-pick to close"}
+    repick = try_repick(model, store, tests, seeds, base, before, lab, diagnostic, index,
+                        artefacts, physical, attributed, seed=seed)
+    if repick.get("reason"):
+        result["cannot_conclude"].append({"what": "repick", "reason": repick["reason"]})
+    if repick["closes"]:
+        member = next(m for m in repick["tried"] if m["end"] == repick["closing_member"])
+        repick["attribution_at_pick"] = {k: result.get(k)
+                                         for k in ("verdict", "kind", "statement")}
+        result["verdict"], result["kind"] = "repick", "repick"
+        result["statement"] = (
+            f"re-picking within the calibration's solution family best explains the gap: "
+            f"at the family's {member['end']} end (varying {member['varied']}) no feature "
+            f"departs significantly from the lab and the targets still hold "
+            f"(chi-square {member['chi2']:.3g} against the pick's "
+            f"{member['pick_chi2']:.3g}); no unmodelled effect is needed")
+    return repick
 
 
 def _measure_shrink(model, store, tests, base, before, attribution, lab, diagnostic, index,
