@@ -1,6 +1,8 @@
 """A tiny diagnosis end to end through the command line: pseudo-lab data from a tiny
 campaign with a hidden effect (``bpmpipe synth-lab``), then ``bpmpipe gap`` on them;
-the answer key out of the diagnosis' reach; bad input refused with one line."""
+the answer key out of the diagnosis' reach; bad input refused with one line; and a
+re-pick within the solution family tried before any effect, on data made by one of the
+family's extremes."""
 
 import json
 import shutil
@@ -13,9 +15,16 @@ from bpmpipe.data.provenance import provenance
 from bpmpipe.effects.runs import feature_names, parse_tests
 from bpmpipe.effects.signature import Signature, write_signature
 from bpmpipe.params import resolve
-from tiny_campaign import write_campaign
+from tiny_campaign import PICK, write_campaign
 
-VERDICT_KINDS = {"none", "effect", "pair", "indistinguishable", "unexplained"}
+VERDICT_KINDS = {"none", "effect", "pair", "indistinguishable", "unexplained", "repick"}
+#: a hand-made solution family of the tiny campaign (it has no design to fit surfaces
+#: to): its two extremes trade the bonds' stiffness ratio (Poisson's ratio) against the
+#: effective modulus, which holds E roughly; at resolution 6 they hold UCS and E only to
+#: about 10 %, so this campaign's tolerance is wider than a real one
+LOW = {**PICK, "bond.stiffness_ratio": 1.0, "bond.effective_modulus": 6.5e10}
+HIGH = {**PICK, "bond.stiffness_ratio": 4.0, "bond.effective_modulus": 1.05e11}
+FAMILY_TOLERANCE = {"ucs": 0.15, "young": 0.15, "poisson": 0.5}
 
 
 def hand_signature(effect, kind, scale):
@@ -47,6 +56,27 @@ def made(tmp_path_factory):
     return root, campaign, data, key
 
 
+@pytest.fixture(scope="module")
+def family(made):
+    """A campaign whose solution family's low extreme made the data (a control at the
+    campaign's own resolution: no effect, only another member of the family)."""
+    root, first, _, _ = made
+    campaign = write_campaign(root / "family", tolerance=FAMILY_TOLERANCE)
+    record = json.loads((campaign / "optimum.json").read_text())
+    record["extremes"] = [{"end": end, "varied": "bond.stiffness_ratio", "natural": member,
+                           "coded": {}} for end, member in (("low", LOW), ("high", HIGH))]
+    (campaign / "optimum.json").write_text(json.dumps(record))
+    shutil.copytree(first / "signatures", campaign / "signatures")
+    maker = write_campaign(root / "maker", tolerance=FAMILY_TOLERANCE)
+    (maker / "optimum.json").write_text(json.dumps({"reachable": True,
+                                                    "pick": {"natural": LOW, "coded": {}}}))
+    data = root / "family-data" / "lab.yaml"
+    assert main(["synth-lab", "--campaign", str(maker), "--tests", "ucs", "--replicates",
+                 "3", "--seed", "6", "--resolution", "6", "--out", str(data), "--key",
+                 str(root / "family-key.json"), "--quiet"]) == 0
+    return root, campaign, data
+
+
 def test_the_data_set_never_names_the_mechanism(made):
     root, _, data, key = made
     answer = json.loads(key.read_text())
@@ -74,16 +104,50 @@ def test_a_diagnosis_through_the_command_line(made, capsys):
     # BTS features are compared, but no signature holds them: said, not dropped
     reasons = {c.get("feature"): c["reason"] for c in result["cannot_conclude"]}
     assert "no signature of the library holds" in reasons["bts:bts_pa"]
-    # the answer key moved away changes nothing: the diagnosis never reads it
+    # the tiny campaign records no solution family: no re-pick, and the reason why
+    assert result["repick"]["tried"] == [] and result["repick"]["reason"]
+    # the page and the overlay beside gap.json (UCS has curves, BTS none)
+    assert [o["test"] for o in result["overlays"]] == ["ucs"]
+    assert (out / "overlay_ucs.png").stat().st_size > 0
+    assert result["verdict"] in (out / "gap.html").read_text()
+    # the answer key moved away changes nothing: the diagnosis never reads it (the runs
+    # are a cache of the model's own runs, keyed by their parameters: copied, not redone)
     hidden = root / "elsewhere.json"
     shutil.move(key, hidden)
     again = root / "gap-again"
+    shutil.copytree(out / "runs", again / "runs")
     assert main(["gap", "--lab", str(data), "--campaign", str(campaign), "--out",
                  str(again), "--seeds", "3", "--quiet"]) == 0
     shutil.move(hidden, key)
     second = json.loads((again / "gap.json").read_text())
     assert second["verdict"] == result["verdict"]
     assert second["where"]["rows"] == result["where"]["rows"]
+
+
+def test_a_re_pick_within_the_family_comes_first(family):
+    root, campaign, data = family
+    out = root / "gap-family"
+    # the pick's specimens are those of the first diagnosis (same seeds and resolution)
+    shutil.copytree(root / "gap" / "runs" / "specimens", out / "runs" / "specimens")
+    assert main(["gap", "--lab", str(data), "--campaign", str(campaign), "--out", str(out),
+                 "--seeds", "2", "--quiet"]) == 0
+    result = json.loads((out / "gap.json").read_text())
+    repick = result["repick"]
+    tried = {m["end"]: m for m in repick["tried"]}
+    assert set(tried) == {"low", "high"} and repick["runs"] == 2 * 2 * 1
+    # the member that made the data is nearer to them than the pick, and than the other end
+    assert tried["low"]["chi2"] < tried["low"]["pick_chi2"]
+    assert tried["low"]["chi2"] < tried["high"]["chi2"]
+    assert repick["closes"] == any(m["closes"] for m in tried.values())
+    assert (result["kind"] == "repick") == repick["closes"]
+    # measured: the low end closes it (Sigma z^2 26 against the pick's 112, no
+    # significant feature, gap test p 0.57); the high end moves Poisson's ratio away
+    assert result["verdict"] == "repick" and repick["closing_member"] == "low"
+    assert tried["high"]["significant"] == ["ucs:poisson"]
+    assert result["shrink"] is None and "low end" in result["statement"]
+    assert repick["attribution_at_pick"]["kind"] != "repick"
+    page = (out / "gap.html").read_text()
+    assert "a re-pick, not a missing mechanism, best explains the gap" in page
 
 
 @pytest.mark.parametrize("argv, option", [
