@@ -166,7 +166,9 @@ def _how_sure(result):
     where = result.get("where") or {}
     rows = where.get("rows", [])
     significant = [r["feature"] for r in rows if r["significant"]]
-    out = [f"{len(rows)} feature(s) compared, {len(significant)} of them departing "
+    kind = result.get("kind")
+    out = [("At the pick: " if kind == "repick" else "")
+           + f"{len(rows)} feature(s) compared, {len(significant)} of them departing "
            f"significantly after Holm's correction for testing them together "
            f"(family-wise level {where.get('alpha', ALPHA):g})"
            + (": " + ", ".join(significant) if significant else "") + "."]
@@ -176,7 +178,6 @@ def _how_sure(result):
                    f"feature(s) gives p = {tests['gap_p']:.3g} (significant below "
                    f"{ALPHA:g}).")
     ranking = result.get("ranking") or []
-    kind = result.get("kind")
     if kind == "effect" and ranking:
         top = ranking[0]
         out.append(f"Its level: eta = {_num(top['eta'])}, {INTERVAL_LEVEL:.0%} interval "
@@ -198,11 +199,17 @@ def _how_sure(result):
                    f"{_num(pair.get('goodness_of_fit_p'))}.")
     if kind == "repick":
         repick = result["repick"]
-        out.append(f"Closed at the family's {_e(repick['closing_member'])} end: "
-                   + _e(repick["criterion"]) + ".")
+        m = next(m for m in repick["tried"] if m["end"] == repick["closing_member"])
+        out.append(f"At the family's {_e(m['end'])} end: no feature departs significantly, "
+                   f"the gap test gives p = {_num(m.get('gap_p'))}, Σz² is "
+                   f"{m['chi2']:.3g} against the pick's {m['pick_chi2']:.3g}, and its UCS "
+                   f"and E are {100 * m['target_errors']['ucs']:+.1f} % and "
+                   f"{100 * m['target_errors']['young']:+.1f} % from the pick's (within the "
+                   "campaign's tolerance).")
     weak = [c for c in result.get("cannot_conclude", []) if c.get("what") == "attribution"]
     if weak:
-        out.append("Caveat: " + "; ".join(_e(c["reason"]) for c in weak) + ".")
+        out.append(("At the pick, the attribution's caveat: " if kind == "repick" else
+                    "Caveat: ") + "; ".join(_e(c["reason"]) for c in weak) + ".")
     return out
 
 
@@ -365,7 +372,8 @@ def _repick(result):
                      "gap test p": _num(m.get("gap_p")),
                      "closes the gap": "yes" if m["closes"] else "no"})
     parts.append(_table(pd.DataFrame(rows)))
-    parts.append("<p>" + ("A re-pick closes the gap: " if repick["closes"] else
+    parts.append("<p>" + (f"A re-pick closes the gap: the {_e(repick['closing_member'])} "
+                          "end. " if repick["closes"] else
                           "No member tried closes the gap, so the mechanisms are compared "
                           "next. ")
                  + f"Closing means: {_e(repick['criterion'])}. Cost: {repick['runs']} "
