@@ -206,7 +206,9 @@ def _how_sure(result):
                    f"and E are {100 * m['target_errors']['ucs']:+.1f} % and "
                    f"{100 * m['target_errors']['young']:+.1f} % from the pick's (within the "
                    "campaign's tolerance).")
-    weak = [c for c in result.get("cannot_conclude", []) if c.get("what") == "attribution"]
+    # the reason of an unexplained verdict is its statement already: said once
+    weak = [c for c in result.get("cannot_conclude", []) if c.get("what") == "attribution"
+            and c["reason"] not in (result.get("statement") or "")]
     if weak:
         out.append(("At the pick, the attribution's caveat: " if kind == "repick" else
                     "Caveat: ") + "; ".join(_e(c["reason"]) for c in weak) + ".")
@@ -328,8 +330,9 @@ def _ranking(result):
     parts = ["<h2>The library's mechanisms, ranked</h2>",
              "<p>Each mechanism's measured signature (how it moves every feature once the "
              "model is re-calibrated to your targets) fitted to the departures: its level "
-             "eta, the interval that holds the true level in "
-             f"{INTERVAL_LEVEL:.0%} of repetitions, and the criterion D (how much better "
+             f"eta, an interval built to hold the true level in {INTERVAL_LEVEL:.0%} of "
+             "repetitions (measured on synthetic data: 85-89 %, docs/gap.md), and the "
+             "criterion D (how much better "
              "the departures are explained than by no mechanism; larger is better). The "
              "p-values come from a parametric bootstrap, not from tables (a level eta ≥ 0 "
              "sits on a boundary).</p>", _table(table)]
