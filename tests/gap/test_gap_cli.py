@@ -7,15 +7,13 @@ family's extremes."""
 import json
 import shutil
 
-import numpy as np
 import pytest
 
 from bpmpipe.cli.main import main
 from bpmpipe.data.provenance import provenance
-from bpmpipe.effects.runs import feature_names, parse_tests
-from bpmpipe.effects.signature import Signature, write_signature
+from bpmpipe.effects.signature import write_signature
 from bpmpipe.params import resolve
-from tiny_campaign import PICK, write_campaign
+from tiny_campaign import PICK, hand_signature, write_campaign
 
 VERDICT_KINDS = {"none", "effect", "pair", "indistinguishable", "unexplained", "repick"}
 #: a hand-made solution family of the tiny campaign (it has no design to fit surfaces
@@ -25,18 +23,6 @@ VERDICT_KINDS = {"none", "effect", "pair", "indistinguishable", "unexplained", "
 LOW = {**PICK, "bond.stiffness_ratio": 1.0, "bond.effective_modulus": 6.5e10}
 HIGH = {**PICK, "bond.stiffness_ratio": 4.0, "bond.effective_modulus": 1.05e11}
 FAMILY_TOLERANCE = {"ucs": 0.15, "young": 0.15, "poisson": 0.5}
-
-
-def hand_signature(effect, kind, scale):
-    """A signature over the UCS features: every feature moves by ``scale`` of a typical
-    size, with a small diagonal uncertainty (the diagnosis only needs its form)."""
-    names = feature_names(parse_tests("ucs"))
-    size = np.array([1e8 if n.endswith("_pa") else 1e-3 if "strain" in n else 0.05
-                     for n in names])
-    change = np.stack([scale * size, 2 * scale * size])
-    cov = np.stack([np.diag((0.1 * scale * size) ** 2), np.diag((0.2 * scale * size) ** 2)])
-    return Signature(effect, kind, tuple(names), [0.5, 1.0], change, cov,
-                     np.zeros(len(names)), 3)
 
 
 @pytest.fixture(scope="module")
