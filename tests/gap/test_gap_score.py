@@ -51,6 +51,15 @@ def test_score_hand_cases():
         score([])
 
 
+def test_a_repick_is_no_alarm_on_a_control_and_a_miss_on_an_effect():
+    repick = _result("repick", "repick")
+    cases = [{"truth": {"effects": {}}, "result": repick},
+             {"truth": {"effects": {"flaws": 0.2}}, "result": repick}]
+    s = score(cases)
+    assert s["false_alarm_rate"] == 0.0 and s["control_verdicts"] == {"repick": 1}
+    assert s["top1_accuracy"] == 0.0 and s["confusion"]["flaws"] == {"repick": 1}
+
+
 def test_benchmark_runs_and_counts_every_case():
     s = synthetic.benchmark(5, singles=2, pairs=1, controls=1, outside=1, draws=39)
     assert s["cases"] == 5 and s["effect_cases"] == 3

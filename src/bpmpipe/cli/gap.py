@@ -24,7 +24,8 @@ def register(sub):
                      help="folder of the library's signature files (default "
                           "<campaign>/signatures, made by `snakemake signatures`)")
     gap.add_argument("--out", required=True, metavar="DIR",
-                     help="folder for gap.json, gap_map.png and the runs")
+                     help="folder for gap.json, gap.html, gap_map.png, "
+                          "overlay_<test>.png and the runs")
     gap.add_argument("--seeds", type=int, default=5, metavar="N",
                      help="fresh packings of the model (default 5)")
     gap.add_argument("--seed", type=int, default=0, metavar="S",

@@ -15,6 +15,8 @@ from scipy.stats import norm
 
 from bpmpipe.errors import InputError
 
+#: verdict kinds that name no new effect
+NO_ALARM = ("none", "repick")
 #: the confidence of the Wilson intervals
 WILSON_LEVEL = 0.95
 
@@ -41,7 +43,7 @@ def truth_label(truth):
 def verdict_label(result):
     """``none``, ``unexplained``, an effect, a sorted pair, or a set ``{a|b}``."""
     kind = result["kind"]
-    if kind in ("none", "unexplained", "effect"):
+    if kind in ("none", "unexplained", "effect", "repick"):
         return result["verdict"]
     if kind == "pair":
         return "+".join(sorted(result["verdict"].split("+")))
@@ -74,11 +76,12 @@ def score(cases):
     -------
     dict
         ``cases``; ``top1_accuracy`` and ``top1_wilson95`` over the in-library effect
-        cases; ``false_alarm_rate`` (and Wilson interval) and ``control_verdicts`` over
-        the controls; ``unexplained_rate`` (and interval) over the out-of-library
-        cases; ``eta_coverage`` over the true effects of correctly named cases, with
-        ``eta_coverage_n``; ``sets`` (how many set verdicts, how many contain the
-        truth, their mean size); ``confusion`` (truth label -> verdict label -> count).
+        cases; ``false_alarm_rate`` (and Wilson interval; ``none`` and ``repick`` are
+        not alarms) and ``control_verdicts`` over the controls; ``unexplained_rate``
+        (and interval) over the out-of-library cases; ``eta_coverage`` over the true
+        effects of correctly named cases, with ``eta_coverage_n``; ``sets`` (how many
+        set verdicts, how many contain the truth, their mean size); ``confusion``
+        (truth label -> verdict label -> count).
     """
     if not cases:
         raise InputError("cases", 0, "at least one case to score")
@@ -87,7 +90,9 @@ def score(cases):
     controls = [c for c in cases if truth_label(c["truth"]) == "none"]
     outside = [c for c in cases if not c["truth"].get("in_library", True)]
     right = sum(_top(c["result"]) == truth_label(c["truth"]) for c in effect_cases)
-    alarms = sum(c["result"]["kind"] != "none" for c in controls)
+    # a re-pick within the solution family names no new effect: on a control it is
+    # not an alarm (the control's data may come from another member of the family)
+    alarms = sum(c["result"]["kind"] not in NO_ALARM for c in controls)
     unexplained = sum(c["result"]["kind"] == "unexplained" for c in outside)
     covered = total = 0
     for c in effect_cases:
