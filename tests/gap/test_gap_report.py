@@ -173,7 +173,21 @@ def test_the_ranking_repick_and_shrink_are_gap_json(folder):
     assert "12 runs" in page.text["repick"]
     shrink = page.text["shrink"]
     assert "1.21" in shrink and "0.25" in shrink and "79 %" in shrink
-    assert "noise floor" in shrink
+    assert "noise floor" in shrink and "ratio of noise" not in shrink
+
+
+def test_a_shrink_on_tests_without_a_gap_is_called_noise(folder):
+    import copy
+
+    result = copy.deepcopy(RESULT)
+    result["shrink"].update({"chi2_before": 0.32, "chi2_after": 0.58, "shrink": -0.84,
+                             "held_out_gap": False,
+                             "overall": {"features": ["ucs:toe_fraction", "bts:bts_pa"],
+                                         "chi2_before": 20.1, "chi2_after": 2.3,
+                                         "shrink": 0.8856}})
+    shrink = Page(build_gap_report(result, folder)).text["shrink"]
+    assert "ratio of noise" in shrink and "Over all 2 diagnostic features" in shrink
+    assert "89 %" in shrink
 
 
 def test_every_reason_is_shown_and_images_are_embedded(folder):

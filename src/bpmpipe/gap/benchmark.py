@@ -477,10 +477,11 @@ def score_benchmark(out):
         scored.append({"truth": case.truth(), "result": result})
         measured = result.get("shrink") or {}
         shrink = measured.get("shrink")
-        if case.in_library and case.mechanisms and shrink is not None \
-                and np.isfinite(shrink):
-            held_out = measured.get("fitted_on", "").startswith("the UCS features")
-            shrinks.append((float(shrink), held_out))
+        overall = (measured.get("overall") or {}).get("shrink")
+        if case.in_library and case.mechanisms and overall is not None:
+            held_out = measured.get("fitted_on", "").startswith("the UCS features") \
+                and measured.get("held_out_gap", False)
+            shrinks.append((float(shrink) if held_out else None, float(overall)))
     if not scored:
         raise InputError("benchmark", str(out), "at least one diagnosed case to score")
     scores = score(scored)
@@ -491,11 +492,11 @@ def score_benchmark(out):
         "not_drawn": public["not_drawn"],
         "raw_cases": sum(bool(e["raw"]) for e in key["cases"]),
         # over the effect cases whose named effect was added and re-simulated: held out
-        # (level fitted on the UCS features, shrink measured on the other tests') and
-        # all (pairs and one-test data measure it on the fitted features)
-        "median_shrink": _median([v for v, held in shrinks if held]),
-        "shrink_n": sum(held for _, held in shrinks),
-        "median_shrink_all": _median([v for v, _ in shrinks]),
+        # (level fitted on the UCS features, shrink measured on the other tests', where
+        # those showed a gap beyond noise) and over every diagnostic feature (in sample)
+        "median_shrink": _median([h for h, _ in shrinks if h is not None]),
+        "shrink_n": sum(h is not None for h, _ in shrinks),
+        "median_shrink_all": _median([a for _, a in shrinks]),
         "shrink_all_n": len(shrinks),
         # the runner-up's shrink would take a second re-tuned re-simulation per case
         "runner_up_shrink": None,

@@ -170,8 +170,8 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, runs=None,
                                           "to add"})
     elif attribution is not None and attribution.kind in ("effect", "pair"):
         result["shrink"] = _measure_shrink(model, store, tests, base, before, attribution,
-                                           lab, diagnostic, index, artefacts, usable,
-                                           first + seeds, seeds, seed)
+                                           attributed, lab, diagnostic, index, artefacts,
+                                           usable, first + seeds, seeds, seed)
     elif attribution is not None:
         result["cannot_conclude"].append({"what": "shrink", "reason":
                                           f"the verdict is {attribution.verdict!r}: no "
@@ -213,11 +213,16 @@ def _repick(result, model, store, tests, seeds, base, before, lab, diagnostic, i
     return repick
 
 
-def _measure_shrink(model, store, tests, base, before, attribution, lab, diagnostic, index,
-                    artefacts, signatures, first_seed, seeds, seed):
+def _measure_shrink(model, store, tests, base, before, attribution, attributed, lab,
+                    diagnostic, index, artefacts, signatures, first_seed, seeds, seed):
     """The gap before and after the named effect(s) at their estimated levels, on
-    fresh packings; held out: the level fitted on the UCS features only when other
-    tests are there to measure the shrink on."""
+    fresh packings; held out: the level fitted on the UCS features the attribution used
+    (``attributed``) only when other tests are there to measure the shrink on.
+
+    Besides the shrink on the features it is measured on, ``held_out_gap`` says whether
+    those showed a gap beyond noise before (chi2 above its noise floor, one per
+    feature: otherwise the held-out shrink is a ratio of noise), and ``overall`` is the
+    shrink over every diagnostic feature (in sample where the level was fitted)."""
     by_name = {s.effect: s for s in signatures}
     names = before.residual.names
     ucs = [n for n in names if n.startswith("ucs:")]
@@ -228,8 +233,11 @@ def _measure_shrink(model, store, tests, base, before, attribution, lab, diagnos
         setting = tuple((e, float(v)) for e, v in zip(pair["effect"].split("+"), pair["eta"],
                                                       strict=True) if v > 0)
         held_out = list(names)
-    elif ucs and held_out:
-        fit, _ = fit_effect(before.residual.select(ucs), by_name[attribution.verdict],
+    elif held_out and any(n in attributed for n in ucs):
+        # over the features the attribution used: the others are not determined by
+        # every signature (a NaN change would void the fit)
+        fitting = [n for n in ucs if n in attributed]
+        fit, _ = fit_effect(before.residual.select(fitting), by_name[attribution.verdict],
                             seed=seed)
         eta = float(fit.eta[0])
         setting = ((attribution.verdict, eta),) if eta > 0 else None
@@ -247,12 +255,17 @@ def _measure_shrink(model, store, tests, base, before, attribution, lab, diagnos
                                  tolerances=model.tolerances)
     after = discrepancy(lab, diagnostic, after_runs.values[:, index], artefacts)
     measured = _shrink(before, after, held_out)
+    overall = _shrink(before, after, list(names))
+    # with no gap left, each z^2 is about 1: the chi2 the shrink cannot go below
+    floor = float(len(measured["features"])) if measured else None
     return {"setting": [{"effect": e, "eta": v} for e, v in setting],
             "fitted_on": fitted_on, "seeds": fresh,
             "retune": {"strength_factor": after_runs.strength_factor,
                        "modulus_factor": after_runs.modulus_factor,
                        "target_errors": after_runs.target_errors},
             "measured_on": held_out, **(measured or {}),
-            "after": after.to_json(),
-            # with no gap left, each z^2 is about 1: the chi2 the shrink cannot go below
-            "noise_floor_chi2": float(len(measured["features"])) if measured else None}
+            "noise_floor_chi2": floor,
+            "held_out_gap": bool(measured and measured["chi2_before"] > floor),
+            "overall": {k: overall[k] for k in ("features", "chi2_before", "chi2_after",
+                                                "shrink")} if overall else None,
+            "after": after.to_json()}

@@ -412,7 +412,24 @@ def _shrink(result):
             f"</b>: the gap shrinks by <b>{100 * shrink['shrink']:.0f} %</b>. The noise "
             f"floor, what is left when only noise remains, is about "
             f"{_num(shrink.get('noise_floor_chi2'))} (one per feature): a shrink cannot go "
-            "below it.</p>", _table(table)]
+            "below it.</p>", *_shrink_caveat(shrink), _table(table)]
+
+
+def _shrink_caveat(shrink):
+    """What the shrink means when the tests it is measured on showed no gap, and the
+    shrink over every feature."""
+    parts = []
+    if shrink.get("held_out_gap") is False:
+        parts.append("<p>Those features showed no gap beyond noise before the effect was "
+                     "added (their sum of z² was below the noise floor), so this shrink is "
+                     "a ratio of noise, not evidence.</p>")
+    overall = shrink.get("overall")
+    if overall and overall.get("shrink") is not None:
+        parts.append(f"<p>Over all {len(overall['features'])} diagnostic features (where "
+                     "the level was fitted, in sample) the sum of z² goes from "
+                     f"{overall['chi2_before']:.3g} to {overall['chi2_after']:.3g}: "
+                     f"{100 * overall['shrink']:.0f} %.</p>")
+    return parts
 
 
 def _cannot(result):
