@@ -53,6 +53,7 @@ def test_score_hand_cases():
 
 def test_a_repick_is_no_alarm_on_a_control_and_a_miss_on_an_effect():
     repick = _result("repick", "repick")
+    del repick["ranking"]  # a verdict reached without a ranking
     cases = [{"truth": {"effects": {}}, "result": repick},
              {"truth": {"effects": {"flaws": 0.2}}, "result": repick}]
     s = score(cases)

@@ -286,8 +286,12 @@ class BenchmarkLayout:
     def gap(self, ident):
         return self.diagnosis(ident) / "gap.json"
 
+    def synth_wall(self, ident):
+        """Wall seconds of making the case's data."""
+        return self.key / f"{ident}.wall.json"
+
     def case_wall(self, ident):
-        """Wall seconds of making and of diagnosing the case (written last)."""
+        """Wall seconds of diagnosing the case (written last)."""
         return self.diagnosis(ident) / "wall.json"
 
     @property
@@ -427,6 +431,8 @@ def run_case(model, signatures, out, ident, *, progress=None):
         synth_lab(maker, case.mechanisms, tests, replicates=public["replicates"],
                   seed=case.data_seed, out=layout.data(ident), key=layout.case_key(ident),
                   resolution=key["resolution"], raw=case.raw, progress=progress)
+        write_text_atomic(layout.synth_wall(ident), json.dumps(
+            {"synth_s": time.perf_counter() - start}) + "\n")
     made = time.perf_counter()
     # the diagnosis gets the data set's path only, and runs with the key folder guarded
     with KeyGuard(layout.key):
@@ -434,7 +440,7 @@ def run_case(model, signatures, out, ident, *, progress=None):
                           seeds=public["seeds"], seed=public["seed"], runs=layout.runs,
                           progress=progress)
     write_text_atomic(layout.case_wall(ident), json.dumps(
-        {"synth_s": made - start, "diagnosis_s": time.perf_counter() - made}) + "\n")
+        {"diagnosis_s": time.perf_counter() - made}) + "\n")
     return result
 
 
@@ -469,10 +475,10 @@ def score_benchmark(out):
         if not layout.gap(case.ident).exists():
             missing.append(case.ident)
             continue
-        wall = layout.case_wall(case.ident)
-        if wall.exists():
-            serial_s += sum(json.loads(wall.read_text()).values())
-            last_end = max(last_end, wall.stat().st_mtime)
+        for wall in (layout.synth_wall(case.ident), layout.case_wall(case.ident)):
+            if wall.exists():
+                serial_s += sum(json.loads(wall.read_text()).values())
+                last_end = max(last_end, wall.stat().st_mtime)
         result = json.loads(layout.gap(case.ident).read_text())
         scored.append({"truth": case.truth(), "result": result})
         measured = result.get("shrink") or {}

@@ -62,7 +62,8 @@ def _intervals(result):
     if result["kind"] == "pair":
         pair = result["pairs"][0]
         return dict(zip(pair["effect"].split("+"), pair["interval"], strict=True))
-    return {row["effect"]: row["interval"] for row in result["ranking"]}
+    # a verdict reached without a ranking (cannot conclude, a re-pick) gives none
+    return {row["effect"]: row["interval"] for row in result.get("ranking") or []}
 
 
 def _rate(k, n):
