@@ -12,7 +12,8 @@ loading steps.  A loading object has:
 ``columns``
     the names of a row's values;
 ``stop_rule``
-    the stop rule's class (``from_params(params)``, ``update(load, strain, broken)``);
+    the stop rule's class (``from_params(params, broken_before)``,
+    ``update(load, strain, broken)``);
 ``sample(model)``
     one row (a tuple) at the model's current state;
 ``watched(row)``
@@ -78,6 +79,15 @@ class Progress:
     load_steps: int = 0
 
 
+def first_progress(model, loading, params, rows=()):
+    """Where a loading stage stands before its first step: no steps, the given rows (a
+    row taken at the start, or none), and its stop rule, which takes the bonds broken
+    so far as broken before the loading (:mod:`bpmpipe.lab.stopping`).  Collective: every
+    rank calls it."""
+    broken = sum(model.break_counts())
+    return Progress(loading.stop_rule.from_params(params, broken), list(rows))
+
+
 @dataclass
 class Restart:
     """A restart file, read: what a test needs to resume its loading stage."""
@@ -118,7 +128,7 @@ def run_loading(model, loading, params, progress=None, observer=None, checkpoint
         The rows of the whole loading stage.
     """
     if state is None:
-        state = Progress(loading.stop_rule.from_params(params))
+        state = first_progress(model, loading, params)
     every = params["test.sample_every"]
     report_every = params["test.progress_every"]
     while True:
@@ -169,7 +179,8 @@ def save_restart(checkpoint, model, loading, state):
                "progress_json": json.dumps({"load_steps": state.load_steps,
                                             "stop_rule": type(state.watch).__name__,
                                             "peak": state.watch.peak,
-                                            "strain_at_peak": state.watch.strain_at_peak}),
+                                            "strain_at_peak": state.watch.strain_at_peak,
+                                            "broken_before": state.watch.broken_before}),
                "test_scalars_json": json.dumps(own_scalars),
                "parameters_json": json.dumps(checkpoint.params, sort_keys=True),
                "specimen_attrs_json": json.dumps(
@@ -218,6 +229,9 @@ def load_restart(path, params, test, domain=None):
     saved = json.loads(ds.attrs["progress_json"])
     watch = STOP_RULES[saved["stop_rule"]].from_params(run_params)
     watch.peak, watch.strain_at_peak = saved["peak"], saved["strain_at_peak"]
+    # a file written before the rules counted the breaks of the loading only resumes
+    # under the rule it started with: every break counts
+    watch.broken_before = int(saved.get("broken_before", 0))
     rows = [tuple(row) for row in take("loading_")["rows"]]
     progress = Progress(watch, rows, int(saved["load_steps"]))
     loading_state = {**json.loads(ds.attrs["test_scalars_json"]), **take("test_")}

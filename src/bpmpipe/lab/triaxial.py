@@ -32,7 +32,7 @@ from bpmpipe.dem.servo_wall import PlatenServo, ServoCylinder
 from bpmpipe.dem.walls import PlanarWalls
 from bpmpipe.errors import InputError, SimulationError
 from bpmpipe.lab.curves import rows_to_curves
-from bpmpipe.lab.driver import Checkpoint, Progress, Restart, run_loading
+from bpmpipe.lab.driver import Checkpoint, Restart, first_progress, run_loading
 from bpmpipe.lab.features import curve_features
 from bpmpipe.lab.harness import TestResult, build_model, platen_speed, run_record, set_timestep
 from bpmpipe.lab.stopping import PeakWatch
@@ -229,7 +229,7 @@ def run_triaxial(specimen: Specimen, params: dict, progress: Callable[[str], Non
         model.step(params["test.relax_steps"])
         loading = TriaxialLoading.start(model, params, progress)
         # the consolidated state, where the loading starts, is the first row
-        state = Progress(loading.stop_rule.from_params(params), [loading.sample(model)])
+        state = first_progress(model, loading, params, [loading.sample(model)])
     else:
         model, state = resume.model, resume.progress
         loading = TriaxialLoading.restore(model, resume.loading_state)
