@@ -4,9 +4,13 @@
 configuration stops the campaign before any job runs, with one line per problem that
 names the key (``factors[bond.cohesion]: missing 'high' ...``).  It
 
-1. validates against the JSON schema ``workflow/schemas/config.schema.yaml`` and fills
-   in the defaults the schema gives (unknown keys are errors: every object of the
-   schema has ``additionalProperties: false``);
+1. drops the factors set to ``null`` (how a file merged over another with
+   ``--configfile`` takes out factors of the one below: Snakemake merges the
+   ``factors`` mappings key by key, so a file that lists other factors would add them
+   to the base file's; config/flat_joint.yaml does this), then validates against the
+   JSON schema ``workflow/schemas/config.schema.yaml`` and fills in the defaults the
+   schema gives (unknown keys are errors: every object of the schema has
+   ``additionalProperties: false``);
 2. checks what a schema cannot: factor names are numeric parameters of
    :mod:`bpmpipe.params`, ``low < high``, every design run gives each factor an allowed
    value, the physics sections resolve, the optimisation rule names a factor, the
@@ -174,7 +178,8 @@ def validate_config(config, schema):
     Parameters
     ----------
     config : Mapping
-        The configuration as loaded (e.g. Snakemake's ``config``); not modified.
+        The configuration as loaded (e.g. Snakemake's ``config``); not modified.  A
+        factor whose value is ``null`` is no factor (the module docstring).
     schema : str, Path or dict
         The JSON schema or the path of ``workflow/schemas/config.schema.yaml``.
 
@@ -186,6 +191,9 @@ def validate_config(config, schema):
     if not isinstance(schema, dict):
         schema = load_schema(schema)
     filled = copy.deepcopy(dict(config))
+    if isinstance(filled.get("factors"), dict):
+        filled["factors"] = {name: bounds for name, bounds in filled["factors"].items()
+                             if bounds is not None}
     validator = _validator_with_defaults(schema)
     problems = [_describe(error) for error in
                 sorted(validator.iter_errors(filled), key=lambda e: list(map(str, e.path)))]
