@@ -26,10 +26,12 @@ specimen:
 # docs/flat-joint.md at resolution 13.5 and gap 0.6 (seed 1): sigma_c 7 MPa, c 106 MPa,
 # phi 40 deg, E_bar 90.7 GPa give UCS 204 MPa, E 66.2 GPa; sigma_c 10, c 150 give
 # 282 MPa, 66.9 GPa.  So UCS ~ 1.9 c (sigma_c from 2 to 15 MPa moved it by 10 % at
-# resolution 8) and E ~ 0.73 E_bar.  The centre of these ranges (sigma_c 7 MPa, c 110
-# MPa, phi 35 deg, E_bar 95 GPa, kappa_bar 2.5) gave UCS 207 MPa, E 69.9 GPa (seed 1,
-# measured for this file), and the factorial cube the optimiser searches spans c 85-135
-# MPa and E_bar 80-110 GPa: the Lac du Bonnet targets lie near its centre.
+# resolution 8) and E ~ 0.73 E_bar.  Measured for this file: the centre of these ranges
+# (sigma_c 7 MPa, c 110 MPa, phi 35 deg, E_bar 95 GPa, kappa_bar 2.5) gives UCS 207 /
+# 201 MPa, E 69.9 / 69.8 GPa (seeds 1 / 2); c at its axial extreme, 160 MPa, gives
+# 276 MPa, E 70.4 GPa (seed 1): about 1.4 MPa of UCS per MPa of c.  The factorial cube
+# the optimiser searches spans c 85-135 MPa (UCS ~ 170-240 MPa) and E_bar 80-110 GPa
+# (E ~ 58-80 GPa): the Lac du Bonnet targets lie near its centre.
 factors:
   bond.tensile_strength: null
   bond.cohesion: null
