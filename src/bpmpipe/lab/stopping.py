@@ -12,7 +12,7 @@ Both rules act past the peak only once a bond has broken *during the loading*
 (``broken > broken_before``, the breaks counted when the loading started): before that
 the load cannot fall for good, and a drop is the platens' seating or the stress wave of
 the first transits (the platens start at full speed, so the load rises in steps, one per
-P-wave transit, and dips after the first).  Breaks before the loading do not count: a
+P-wave transit, and may dip after the first).  Breaks before the loading do not count: a
 flat-jointed specimen of weak elements loses thousands of them while it is consolidated
 to the confining stress (10,313 on the Lac du Bonnet flat joint at resolution 13.5 and
 10 MPa, docs/flat-joint.md), which is no failure; counting them let the dip after the
