@@ -35,11 +35,19 @@ factors:
 # The effect library's signatures of this tiny campaign with the Brazilian test too (it
 # separates platen friction from loading rate), so that the gap benchmark can run on it
 # in well under an hour: `make signatures gap-benchmark PROFILE=profiles/ci`
-# (docs/gap.md).  The gap_benchmark section keeps its defaults (30 effect cases of which
-# 10 pairs, 10 controls, 4 out-of-library cases, seed 0).
+# (docs/gap.md).  The benchmark keeps the default sizes (30 effect cases of which 10
+# pairs, 10 controls, 4 out-of-library cases); seed 0 was the development run that
+# showed the interlocking signature needed more levels, seed 1 the blind one after it.
 signatures:
   tests: ucs,bts
   # the resolution artefact coarsens the specimen to resolution / (1 + eta); at 7 the
   # smallest allowed resolution, 6, is eta = 1/6
   levels:
     resolution: [0.08, 0.16]
+    # four levels where the change is far from linear in eta (the interlocking effect's
+    # Poisson ratio rises to eta 0.5 and falls back by 1; measured at 0.5 and 1 only,
+    # linear interpolation misread every interlocking case of the first benchmark)
+    interlocking: [0.25, 0.5, 0.75, 1.0]
+    heterogeneity: [0.25, 0.5, 0.75, 1.0]
+gap_benchmark:
+  seed: 1

@@ -24,7 +24,9 @@
 # Every key is checked against workflow/schemas/config.schema.yaml before any job runs;
 # a misspelt or unknown key is an error.  Keys left out take the defaults shown here.
 # To change a few keys for one campaign, put them in a second file and pass it with
-# `--configfile my.yaml` (it is merged over this one; see config/ci.yaml).
+# `--configfile my.yaml` (it is merged over this one; see config/ci.yaml).  A factor set
+# to null there is taken out of this file's factors (config/flat_joint.yaml, the
+# flat-joint campaign).
 # =====================================================================================
 
 # Name of the campaign: every output goes to results/<campaign>/.

@@ -67,7 +67,7 @@ properties:
       ci_ratio: {type: number, exclusiveMinimum: 0}
 
   factors:
-    description: the design factors, by dotted parameter name, with their range in natural units
+    description: the design factors, by dotted parameter name, with their range in natural units; a factor set to null (in a file merged over another with --configfile) is taken out
     type: object
     minProperties: 2
     additionalProperties:

@@ -41,9 +41,10 @@ def truth_label(truth):
 
 
 def verdict_label(result):
-    """``none``, ``unexplained``, an effect, a sorted pair, or a set ``{a|b}``."""
+    """``none``, ``unexplained``, ``repick``, ``cannot conclude``, an effect, a sorted
+    pair, or a set ``{a|b}``."""
     kind = result["kind"]
-    if kind in ("none", "unexplained", "effect", "repick"):
+    if kind in ("none", "unexplained", "effect", "repick", "cannot conclude"):
         return result["verdict"]
     if kind == "pair":
         return "+".join(sorted(result["verdict"].split("+")))
