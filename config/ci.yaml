@@ -10,6 +10,10 @@ specimen:
 test:
   strain_per_transit: 1.32e-4
   relax_steps: 1000
+  # a sample every 10 steps (default 40): at this rate and resolution the default gave
+  # 47 samples up to the peak, too few for the tangent-profile, rounding and post-peak
+  # features, which the gap diagnosis then had to leave out (sampling is output only)
+  sample_every: 10
 
 # 16 factorial + 10 axial + 3 centre = 29 runs (centre c01 on the common seed 1, c02 and
 # c03 on seeds 2 and 3: 2 degrees of freedom of seed-to-seed scatter)
@@ -36,8 +40,10 @@ factors:
 # separates platen friction from loading rate), so that the gap benchmark can run on it
 # in well under an hour: `make signatures gap-benchmark PROFILE=profiles/ci`
 # (docs/gap.md).  The benchmark keeps the default sizes (30 effect cases of which 10
-# pairs, 10 controls, 4 out-of-library cases); seed 0 was the development run that
-# showed the interlocking signature needed more levels, seed 1 the blind one after it.
+# pairs, 10 controls, 4 out-of-library cases).  Seed 0 was the development run that
+# showed the interlocking signature needed more levels, seed 1 the blind run after that,
+# which showed the curve features missing (sample_every above); seed 2 the blind run
+# after that (docs/gap.md).
 signatures:
   tests: ucs,bts
   # the resolution artefact coarsens the specimen to resolution / (1 + eta); at 7 the
@@ -50,4 +56,4 @@ signatures:
     interlocking: [0.25, 0.5, 0.75, 1.0]
     heterogeneity: [0.25, 0.5, 0.75, 1.0]
 gap_benchmark:
-  seed: 1
+  seed: 2

@@ -256,7 +256,7 @@ def test_report_answers_first_in_engineering_units(reached):
     for question in ("What micro-parameters do I use?", "How well do they reproduce my rock?",
                      "How sure are we?", "What does the model still get wrong?"):
         assert question in answers, question
-    assert "not yet part of bpmpipe" in answers
+    assert "make gap" in answers and "gap/gap.html" in answers
     optimum = json.loads(Path(layout.optimum).read_text())
     natural = optimum["pick"]["natural"]
     assert f"{natural['bond.tensile_strength'] / 1e6:.4g} MPa" in answers

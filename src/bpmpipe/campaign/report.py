@@ -232,10 +232,13 @@ SECTIONS = {
 }
 
 #: what the last question gets until bpmpipe diagnoses it
-GAP_PLACEHOLDER = ("Not answered yet: the diagnosis of what the calibrated model still gets "
-                   "wrong (behaviours of the rock it does not reproduce, e.g. the ratio of "
-                   "tensile to compressive strength or the post-peak response) is not yet "
-                   "part of bpmpipe. Only the properties with a target (above) were checked.")
+GAP_PLACEHOLDER = ("Answered by a separate step, the gap diagnosis: 'make signatures' then "
+                   "'make gap' (docs/gap.md) compares the calibrated model with the lab "
+                   "data the config names (lab:) on everything but the targets (e.g. the "
+                   "ratio of tensile to compressive strength, the curve's shape) and says "
+                   "which unmodelled effect best explains a gap; it writes gap/gap.html "
+                   "beside this report. Here only the properties with a target (above) "
+                   "were checked.")
 
 
 def build_report(layout, seeds):
