@@ -15,7 +15,7 @@ import time
 
 import pytest
 
-from bpmpipe.campaign.launch import LOCK_FILE, LOCKED_EXIT_CODE, SNAKEMAKE_VARIABLE
+from bpmpipe.campaign.launch import LOCK_FILE, LOCKED_EXIT_CODE, SNAKEMAKE_VARIABLE, WARM_RULE
 
 FAKE_SNAKEMAKE = f"""#!{sys.executable}
 # stand-in for Snakemake: logs its arguments, refuses a locked folder, locks it while it
@@ -104,6 +104,7 @@ def test_killed_campaign_resumes_with_the_same_command(folder):
     assert again.returncode == 0, again.stderr
     assert "the last campaign started here was killed" in again.stderr
     assert calls(folder)[1:] == [["--workflow-profile", "profiles/ci", "--unlock"],
+                                 ["--workflow-profile", "profiles/ci", "--until", WARM_RULE],
                                  ["--workflow-profile", "profiles/ci"]]
     assert record(folder)["state"] == "ended"
 
@@ -117,3 +118,13 @@ def test_lock_of_a_snakemake_started_otherwise_is_left_alone(folder):
     assert "a Snakemake started without `make run` holds it" in refused.stderr
     assert ["--workflow-profile", "profiles/ci", "--unlock"] not in calls(folder)
     assert (locks / "0.input.lock").exists()
+
+
+def test_the_warm_up_runs_first_unless_the_user_stops_elsewhere(folder):
+    """Snakemake 9 schedules nothing past the optimize checkpoint while the warm-up is
+    pending (it reruns with every code change), so a first pass runs it alone."""
+    assert launch(folder, "all").returncode == 0
+    assert calls(folder) == [["--workflow-profile", "profiles/ci", "all", "--until",
+                              WARM_RULE], ["--workflow-profile", "profiles/ci", "all"]]
+    assert launch(folder, "--until", "fit").returncode == 0
+    assert calls(folder)[2:] == [["--workflow-profile", "profiles/ci", "--until", "fit"]]

@@ -33,6 +33,7 @@ Design (the choice, and why it is robust)
       ``snakemake``) are never removed: it may still be running.  Snakemake then refuses
       with its own message, and the launcher adds what to do.
     * Dry runs (``-n``) take no lock, as in Snakemake.
+    * The numba warm-up runs first, on its own (:data:`WARM_RULE`), then the campaign.
 
 Limits: the lock is per folder on one host (``flock`` over NFS is not relied on; run a
 campaign from one host).  Ctrl-C reaches Snakemake from the terminal (same process
@@ -52,6 +53,12 @@ from pathlib import Path
 
 #: the launcher's lock and record, relative to the workflow folder
 LOCK_FILE = Path(".snakemake") / "bpmpipe-campaign.lock"
+#: the numba warm-up rule, run first on its own (``--until``): while a job upstream of the
+#: optimize checkpoint is pending (the warm-up reruns whenever the code changes),
+#: Snakemake schedules nothing that reads the checkpoint's output; it runs that job, says
+#: "done" with exit 0 and leaves the campaign unfinished (measured with Snakemake 9.27:
+#: after a commit, `snakemake all` with the report missing ran the warm-up only)
+WARM_RULE = "warm_cache"
 
 #: Snakemake's own lock folder, relative to the workflow folder
 SNAKEMAKE_LOCKS = Path(".snakemake") / "locks"
@@ -170,7 +177,10 @@ def launch(snakemake_args, *, snakemake=None, lock_file=LOCK_FILE, out=sys.stder
         write_record(fd, {"pid": os.getpid(), "host": socket.gethostname(),
                           "started_utc": datetime.now(UTC).isoformat(timespec="seconds"),
                           "command": command, "state": "running"})
-        code = _run(command, fd)
+        code = _run([*command, "--until", WARM_RULE], fd) \
+            if _needs_warm_pass(snakemake_args) else 0
+        if code == 0:
+            code = _run(command, fd)
         if code >= 0:
             write_record(fd, read_record(lock_file) | {"state": "ended", "exit_code": code})
         if code != 0 and any(SNAKEMAKE_LOCKS.glob("*.lock")):
@@ -180,6 +190,11 @@ def launch(snakemake_args, *, snakemake=None, lock_file=LOCK_FILE, out=sys.stder
         return code if code >= 0 else 128 - code
     finally:
         os.close(fd)
+
+
+def _needs_warm_pass(snakemake_args):
+    """True unless the user gave ``--until`` (their own stopping point)."""
+    return not any(arg == "--until" or arg.startswith("--until=") for arg in snakemake_args)
 
 
 def _run(command, fd):
