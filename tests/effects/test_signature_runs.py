@@ -138,3 +138,41 @@ def test_tests_are_parsed_with_their_feature_prefixes():
     assert [t.label for t in tests] == ["ucs", "bts", "triaxial_10MPa"]
     assert tests[1].features() == ["bts:bts_pa"]
     assert "triaxial_10MPa:peak_pa" in tests[2].features()
+
+
+class TooWeakAsIs:
+    """A stand-in run store: UCS = the tensile strength (unreadable, NaN, below
+    ``floor``) and E = the bond modulus, so a re-tuning has closed-form answers."""
+
+    def __init__(self, floor):
+        self.floor = floor
+        self.runs = []
+
+    def say(self, text):
+        pass
+
+    def run(self, test, params):
+        strength = params["bond.tensile_strength"]
+        self.runs.append(strength)
+        return {"ucs_pa": strength if strength >= self.floor else float("nan"),
+                "young_pa": params["bond.effective_modulus"]}
+
+
+def test_a_setting_too_weak_to_read_as_is_is_probed_stronger_then_re_tuned(tiny_campaign):
+    from bpmpipe.effects.runs import measure_setting
+    from bpmpipe.errors import SimulationError
+
+    model = CalibratedModel.from_campaign(tiny_campaign)
+    base = model.params["bond.tensile_strength"]
+    wanted = {"ucs": 3.0 * base, "young": model.params["bond.effective_modulus"]}
+    store = TooWeakAsIs(floor=3.0 * base)  # readable from strengths x 4 on
+    result = measure_setting(store, model.params, (("heterogeneity", 0.2),), [1, 2],
+                             [VirtualTest("ucs")], wanted=wanted, tolerances=model.tolerances)
+    # as is (x1), x2 unreadable; x4 reads 4 base, so the first round scales to x3 exactly
+    assert store.runs[:6] == pytest.approx([base] * 2 + [2 * base] * 2 + [4 * base] * 2)
+    assert result.strength_factor == pytest.approx(3.0) and result.rounds == 1
+    assert result.target_errors["ucs"] == pytest.approx(0.0, abs=1e-12)
+    hopeless = TooWeakAsIs(floor=100.0 * base)
+    with pytest.raises(SimulationError, match="with strengths x 2, 4, 8, 16"):
+        measure_setting(hopeless, model.params, (("heterogeneity", 0.2),), [1, 2],
+                        [VirtualTest("ucs")], wanted=wanted, tolerances=model.tolerances)

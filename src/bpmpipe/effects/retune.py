@@ -36,6 +36,10 @@ TARGETS = {"ucs": "ucs_pa", "young": "young_pa"}
 #: re-tuning rounds after the first scaling, at most, when a target is still off by more
 #: than the campaign's tolerance
 EXTRA_ROUNDS = 1
+#: strength factors tried in turn when a setting as is gives no UCS and E to re-tune on
+#: (so weak that it fails before a modulus can be read, e.g. most bonds flawed and the
+#: rest weak flat joints): the first that gives them starts the re-tuning
+STRENGTH_PROBES = (2.0, 4.0, 8.0, 16.0)
 
 
 def scaled(params, strength_factor, modulus_factor):

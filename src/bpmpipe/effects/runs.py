@@ -341,6 +341,20 @@ def _ucs_targets(store, params, seeds, label):
     return {name: float(np.mean(v)) for name, v in found.items()}
 
 
+def _probe_strength(store, params, seeds, name):
+    """The first of :data:`bpmpipe.effects.retune.STRENGTH_PROBES` whose strengthened
+    model gives a UCS and E, and those targets; a setting none of them makes readable
+    fails with a :class:`SimulationError`."""
+    for factor in retune.STRENGTH_PROBES:
+        try:
+            return factor, _ucs_targets(store, retune.scaled(params, factor, 1.0), seeds,
+                                        f"{name} strengths x {factor:g}")
+        except SimulationError:
+            continue
+    raise SimulationError(f"{name}: no seed gave a UCS and E to re-tune on, as is or "
+                          f"with strengths x {', '.join(f'{f:g}' for f in retune.STRENGTH_PROBES)}")
+
+
 def measure_setting(store, base_params, setting, seeds, tests, *, wanted=None,
                     tolerances=None):
     """Run ``tests`` on ``seeds`` at ``setting``, re-tuned to ``wanted`` (see the module
@@ -369,10 +383,16 @@ def measure_setting(store, base_params, setting, seeds, tests, *, wanted=None,
     """
     name = setting_name(setting)
     params = apply_setting(base_params, setting)
-    reached = _ucs_targets(store, params, seeds, f"{name} (as is)")
+    start = 1.0
+    try:
+        reached = _ucs_targets(store, params, seeds, f"{name} (as is)")
+    except SimulationError:
+        if not setting:
+            raise
+        start, reached = _probe_strength(store, params, seeds, name)
     result = SettingResult(np.empty((0, 0)), reached, params=params)
     if setting:
-        strength, modulus = 1.0, 1.0
+        strength, modulus = start, 1.0
         for round_ in range(1, 2 + retune.EXTRA_ROUNDS):
             strength, modulus = retune.next_factors(strength, modulus, reached, wanted)
             tuned = retune.scaled(params, strength, modulus)
