@@ -172,6 +172,13 @@ def test_a_setting_too_weak_to_read_as_is_is_probed_stronger_then_re_tuned(tiny_
     assert store.runs[:6] == pytest.approx([base] * 2 + [2 * base] * 2 + [4 * base] * 2)
     assert result.strength_factor == pytest.approx(3.0) and result.rounds == 1
     assert result.target_errors["ucs"] == pytest.approx(0.0, abs=1e-12)
+    # a re-tuning that scales back out of the readable range keeps the last readable
+    # round: x4 reads 4 base, wanted 2 base -> x2, unreadable (floor 3 base)
+    back = measure_setting(TooWeakAsIs(floor=3.0 * base), model.params,
+                           (("heterogeneity", 0.2),), [1, 2], [VirtualTest("ucs")],
+                           wanted={**wanted, "ucs": 2.0 * base}, tolerances=model.tolerances)
+    assert back.strength_factor == 4.0 and back.rounds == 0
+    assert back.target_errors["ucs"] == pytest.approx(1.0)
     hopeless = TooWeakAsIs(floor=100.0 * base)
     with pytest.raises(SimulationError, match="with strengths x 2, 4, 8, 16"):
         measure_setting(hopeless, model.params, (("heterogeneity", 0.2),), [1, 2],

@@ -393,10 +393,19 @@ def measure_setting(store, base_params, setting, seeds, tests, *, wanted=None,
     result = SettingResult(np.empty((0, 0)), reached, params=params)
     if setting:
         strength, modulus = start, 1.0
+        result = SettingResult(np.empty((0, 0)), reached, start, 1.0,
+                               retune.target_errors(reached, wanted), 0,
+                               retune.scaled(params, start, 1.0))
         for round_ in range(1, 2 + retune.EXTRA_ROUNDS):
             strength, modulus = retune.next_factors(strength, modulus, reached, wanted)
             tuned = retune.scaled(params, strength, modulus)
-            reached = _ucs_targets(store, tuned, seeds, f"{name} re-tuned ({round_})")
+            try:
+                reached = _ucs_targets(store, tuned, seeds, f"{name} re-tuned ({round_})")
+            except SimulationError:
+                # the scaling left the readable range: keep the last readable round
+                store.say(f"signature: {name}: re-tuning round {round_} gave no UCS and E "
+                          f"on any seed; the last readable round is recorded as reached")
+                break
             errors = retune.target_errors(reached, wanted)
             result = SettingResult(np.empty((0, 0)), reached, strength, modulus, errors,
                                    round_, tuned)
