@@ -54,6 +54,7 @@ CI_SETTINGS = textwrap.dedent("""\
     test:
       strain_per_transit: 1.32e-4
       relax_steps: 1000
+      sample_every: 10
     design:
       center_points: 3
     validation:
