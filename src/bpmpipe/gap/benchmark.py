@@ -244,15 +244,19 @@ class KeyGuard:
         if inside:
             raise PermissionError(f"the diagnosis tried to read the answer key: {path}")
 
+    @classmethod
+    def _guard(cls, folder):
+        if not cls._installed:
+            sys.addaudithook(cls._hook)
+            cls._installed = True
+        cls._folder = folder
+
     def __enter__(self):
-        if not KeyGuard._installed:
-            sys.addaudithook(KeyGuard._hook)
-            KeyGuard._installed = True
-        KeyGuard._folder = self.folder
+        self._guard(self.folder)
         return self
 
     def __exit__(self, *exc):
-        KeyGuard._folder = None
+        self._guard(None)
         return False
 
 
