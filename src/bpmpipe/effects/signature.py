@@ -88,6 +88,15 @@ class Signature:
     def max_level(self):
         return float(self.levels[-1])
 
+    def determines(self, name):
+        """True when the signature holds feature ``name`` with a finite change and
+        variance at every level (its runs determined it)."""
+        if name not in self.features:
+            return False
+        k = self.features.index(name)
+        return bool(np.all(np.isfinite(self.change[:, k]))
+                    and np.all(np.isfinite(self.change_cov[:, k, k])))
+
     def at(self, eta):
         """Mean change and its covariance at level ``eta`` in [0, largest level].
 

@@ -48,7 +48,6 @@ import numpy as np
 
 from bpmpipe.data.atomic import write_text_atomic
 from bpmpipe.data.jsonable import plain
-from bpmpipe.data.provenance import provenance
 from bpmpipe.effects.registry import NUMERICAL
 from bpmpipe.errors import FileInputError, InputError
 
@@ -120,15 +119,12 @@ def diagnostic_noise(base_values, names, replicates, artefacts=()):
 def attributable(signatures, names):
     """Those of ``names`` the attribution can use: not a function of others
     (:func:`bpmpipe.gap.where.independent_names`) and determined by every signature of
-    ``signatures`` at every level (finite change), as the diagnosis requires."""
+    ``signatures`` (:meth:`~bpmpipe.effects.signature.Signature.determines`), as the
+    diagnosis requires."""
     from bpmpipe.gap.where import independent_names
 
-    def determined(sig, name):
-        return name in sig.features and bool(np.all(np.isfinite(
-            sig.change[:, sig.features.index(name)])))
-
     return [n for n in independent_names(names)
-            if all(determined(sig, n) for sig in signatures)]
+            if all(sig.determines(n) for sig in signatures)]
 
 
 def detection_threshold(signature, noise, features=None):
@@ -314,19 +310,24 @@ class BenchmarkLayout:
 def _signature_tests(signatures):
     """The virtual tests every physical signature was measured with, from the feature
     prefixes (``ucs``, ``bts``, ``triaxial_<s>MPa``)."""
-    from bpmpipe.effects.runs import VirtualTest
 
     labels = None
     for sig in signatures:
         mine = {n.split(":")[0] for n in sig.features}
         labels = mine if labels is None else labels & mine
-    tests = []
-    for label in sorted(labels or (), key=lambda s: (s != "ucs", s)):
-        if label.startswith("triaxial_"):
-            tests.append(VirtualTest("triaxial", float(label[9:-3]) * 1e6))
-        else:
-            tests.append(VirtualTest(label))
-    return tests
+    return [_test_of_label(label)
+            for label in sorted(labels or (), key=lambda s: (s != "ucs", s))]
+
+
+def _test_of_label(label):
+    """The virtual test of a feature prefix: ``ucs``, ``bts`` or ``triaxial_<s>MPa``
+    (the inverse of :attr:`~bpmpipe.effects.runs.VirtualTest.label`)."""
+    from bpmpipe.effects.runs import VirtualTest
+
+    if label.startswith("triaxial_"):
+        return VirtualTest("triaxial", float(label.removeprefix("triaxial_")
+                                             .removesuffix("MPa")) * 1e6)
+    return VirtualTest(label)
 
 
 def _family(model):
@@ -347,6 +348,7 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
     detection threshold, draw the cases of ``seed`` and write ``plan.json`` and the
     answer key.  Returns the public plan."""
     from bpmpipe.campaign.convergence import campaign_seeds
+    from bpmpipe.data.provenance import provenance
     from bpmpipe.effects.runs import feature_names, measure_setting
     from bpmpipe.gap.diagnose import SEED_OFFSET, TARGET_FEATURES
 
@@ -409,7 +411,6 @@ def run_case(model, signatures, out, ident, *, progress=None):
     diagnosis' result."""
     from dataclasses import replace
 
-    from bpmpipe.effects.runs import parse_tests
     from bpmpipe.gap.diagnose import diagnose
     from bpmpipe.gap.synth import synth_lab
     from bpmpipe.params import resolve
@@ -430,7 +431,7 @@ def run_case(model, signatures, out, ident, *, progress=None):
         member = key["family"][case.member]
         maker = replace(model, params=resolve(member.items(), base=model.params),
                         pick=member)
-    tests = parse_tests(",".join(_label_to_spec(t) for t in public["tests"]))
+    tests = [_test_of_label(label) for label in public["tests"]]
     if not layout.data(ident).exists():
         synth_lab(maker, case.mechanisms, tests, replicates=public["replicates"],
                   seed=case.data_seed, out=layout.data(ident), key=layout.case_key(ident),
@@ -446,13 +447,6 @@ def run_case(model, signatures, out, ident, *, progress=None):
     write_text_atomic(layout.case_wall(ident), json.dumps(
         {"diagnosis_s": time.perf_counter() - made}) + "\n")
     return result
-
-
-def _label_to_spec(label):
-    """``triaxial_10MPa`` -> ``triaxial:10000000`` (the ``--tests`` form)."""
-    if label.startswith("triaxial_"):
-        return f"triaxial:{float(label[9:-3]) * 1e6:g}"
-    return label
 
 
 def _median(values):

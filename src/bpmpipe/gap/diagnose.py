@@ -27,8 +27,6 @@ import json
 import math
 from pathlib import Path
 
-import numpy as np
-
 from bpmpipe.data.atomic import write_text_atomic
 from bpmpipe.data.jsonable import plain
 from bpmpipe.effects.registry import NUMERICAL
@@ -78,10 +76,7 @@ def _determined_by_all(residual, signatures, cannot):
     variance at every level); the others go to ``cannot`` with the reason."""
     keep = []
     for name in residual.names:
-        bad = [s.effect for s in signatures
-               if not (np.all(np.isfinite(s.change[:, s.features.index(name)]))
-                       and np.all(np.isfinite(
-                           s.change_cov[:, s.features.index(name), s.features.index(name)])))]
+        bad = [s.effect for s in signatures if not s.determines(name)]
         if bad:
             cannot.append({"feature": name, "reason": "left out of the attribution: the "
                            "signature runs of " + ", ".join(bad) + " did not determine it "
