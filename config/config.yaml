@@ -182,6 +182,13 @@ validation:
 #   make gap-benchmark  the diagnosis scored blind on cases drawn from gap_benchmark.seed
 # -------------------------------------------------------------------------------------
 lab: config/lab/lac_du_bonnet.yaml
+# Every effect's signature (docs/signatures.md), each level re-tuned to the targets.
+# All three tests: the Brazilian and the 10 MPa triaxial test separate effects that
+# the UCS test alone cannot (platen friction from the loading rate, for one).
+signatures:
+  tests: ucs,bts,triaxial:1.0e+7
+  seeds: 5             # paired seeds: the design's first five, whose specimens exist
+  levels: {}           # effect -> levels; not named: half its largest and its largest
 gap_benchmark:
   seed: 0
   effect_cases: 30     # single effects and pairs of the library's physical effects

@@ -19,9 +19,17 @@ def _config(**signatures):
 
 
 def test_the_defaults_are_every_effect_at_five_seeds_on_ucs():
-    section = validate_config(_config(), SCHEMA).config["signatures"]
+    config = _config()
+    del config["signatures"]
+    section = validate_config(config, SCHEMA).config["signatures"]
     assert section == {"effects": [], "levels": {}, "tests": "ucs", "seeds": 5,
                        "first_seed": None}
+
+
+def test_the_default_campaign_measures_every_effect_on_all_three_tests():
+    section = validate_config(_config(), SCHEMA).config["signatures"]
+    assert section == {"effects": [], "levels": {}, "tests": "ucs,bts,triaxial:1.0e+7",
+                       "seeds": 5, "first_seed": None}
 
 
 @pytest.mark.parametrize("section, key", [

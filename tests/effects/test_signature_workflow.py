@@ -1,5 +1,6 @@
-"""``snakemake signatures`` plans one base job and one signature job per effect, with
-each effect's default levels (a dry run of a copy of the workflow)."""
+"""``snakemake signatures`` plans one base job, one job per (effect, level) and one
+job per effect that gathers its levels from the cached runs, with each effect's default
+levels and the config's tests (a dry run of a copy of the workflow)."""
 
 import os
 import re
@@ -30,9 +31,15 @@ def test_the_signatures_target_plans_every_effect(tmp_path):
     commands = re.findall(r"bpmpipe effect (?:signature|base) .*", text)
     base = [c for c in commands if c.startswith("bpmpipe effect base")]
     assert len(base) == 1 and "--seeds 5" in base[0]
+    assert "--tests ucs,bts,triaxial:1.0e+7" in base[0]
     for name in EFFECTS:
-        levels = ",".join(repr(v) for v in default_levels(name))
+        levels = [repr(v) for v in default_levels(name)]
         planned = [c for c in commands if f"--effect {name} " in c]
-        assert len(planned) == 1, (name, commands)
-        assert f"--levels {levels}" in planned[0]
-        assert f"signatures/{name}.nc" in planned[0]
+        assert len(planned) == len(levels) + 1, (name, commands)
+        gather = [c for c in planned if f"signatures/{name}.nc" in c]
+        assert len(gather) == 1 and f"--levels {','.join(levels)} " in gather[0]
+        for level in levels:
+            (one,) = [c for c in planned if f"--levels {level} " in c]
+            assert f"signatures/levels/{name}/eta_{level}.nc" in one
+            # every level job reads and writes the runs of the signatures folder
+            assert re.search(r"--cache \S*signatures ", one), one

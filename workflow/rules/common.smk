@@ -85,10 +85,21 @@ SIGNATURE_OPTIONS = quoted(
 )
 
 
+def signature_level_list(effect):
+    """The levels of an effect's signature, sorted, as text (``repr``: exact)."""
+    levels = SIGNATURES["levels"].get(effect) or default_levels(effect)
+    return [f"{level!r}" for level in sorted(levels)]
+
+
 def signature_levels(effect):
     """The levels of an effect's signature, as --levels text."""
-    levels = SIGNATURES["levels"].get(effect) or default_levels(effect)
-    return ",".join(f"{level!r}" for level in sorted(levels))
+    return ",".join(signature_level_list(effect))
+
+
+def signature_level_files(effect):
+    """One file per level of an effect's signature (rule signature_level)."""
+    return [f"{SIGNATURE_DIR}/levels/{effect}/eta_{level}.nc"
+            for level in signature_level_list(effect)]
 
 
 # ---- the gap diagnosis and its blind benchmark (gap.smk)

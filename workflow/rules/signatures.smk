@@ -2,11 +2,13 @@
 # signatures.effects (default: all of `bpmpipe effect list`) at its levels, on the
 # calibrated model re-tuned to the targets, on paired seeds (the design's, whose
 # specimens are the campaign's).  One job makes the base model's runs, which every
-# signature shares; then one job per effect.  Each (seed, level, test) run is a file of
-# its own under signatures/runs/, so an interrupted target resumes without redoing a
-# finished run.  Not part of `all`: `snakemake signatures`.  The runs are one-rank
-# processes; Snakemake runs as many effects at once as it has cores.  The settings
-# (SIGNATURES, the seeds and options) are read in common.smk.
+# signature shares; then one job per (effect, level), since each level is re-tuned on
+# its own (two cores then stay busy to the end, where one job per effect left the
+# heaviest effect running alone); then one job per effect gathers its levels from the
+# cached runs.  Each (seed, level, test) run is a file of its own under
+# signatures/runs/, so an interrupted target resumes without redoing a finished run.
+# Not part of `all`: `snakemake signatures`.  The runs are one-rank processes.  The
+# settings (SIGNATURES, the seeds and options) are read in common.smk.
 
 
 # lint: software is the bpmpipe environment (common.smk)
@@ -33,9 +35,35 @@ rule signature_base:
 
 
 # lint: software is the bpmpipe environment (common.smk)
-rule signature:
+rule signature_level:
     input:
         base=f"{SIGNATURE_DIR}/base.json",
+        optimum=L.optimum,
+        config=L.physics,
+        record=L.record,
+        warm=ancient(L.warmup),
+    output:
+        f"{SIGNATURE_DIR}/levels/{{effect}}/eta_{{level}}.nc",
+    wildcard_constraints:
+        effect="|".join(SIGNATURE_EFFECTS),
+    params:
+        campaign=lambda wildcards, input: str(Path(input.optimum).parent),
+        options=SIGNATURE_OPTIONS,
+        cache=SIGNATURE_DIR,
+    resources:
+        tasks=1,
+    log:
+        L.log("signatures", "{effect}_eta_{level}"),
+    shell:
+        "bpmpipe effect signature --effect {wildcards.effect} --levels {wildcards.level}"
+        " --campaign {params.campaign} {params.options} --cache {params.cache}"
+        " --out {output} > {log} 2>&1"
+
+
+# lint: software is the bpmpipe environment (common.smk)
+rule signature:
+    input:
+        levels=lambda wildcards: signature_level_files(wildcards.effect),
         optimum=L.optimum,
         config=L.physics,
         record=L.record,
