@@ -16,6 +16,8 @@ from bpmpipe.errors import InputError
 #: tests and paired seeds of a signature unless given
 DEFAULT_TESTS = "ucs"
 DEFAULT_SEEDS = 5
+#: lab specimens per test ``effect separability`` assumes unless given
+DEFAULT_REPLICATES = 3
 
 
 def register(sub):
@@ -57,6 +59,18 @@ def register(sub):
                       help="also the features that are functions of others")
     show.add_argument("--json", action="store_true", help="one JSON object per file")
     show.set_defaults(func=cmd_show)
+
+    apart = commands.add_parser("separability", help="which physical effects the tests "
+                                "tell apart, and which features no effect moves, from a "
+                                "folder of signatures (docs/signatures.md)")
+    apart.add_argument("folder", metavar="DIR",
+                       help="folder of signature files (*.nc): results/<campaign>/signatures")
+    apart.add_argument("--replicates", type=int, default=DEFAULT_REPLICATES, metavar="N",
+                       help="lab specimens per test the diagnosis would have (default "
+                            f"{DEFAULT_REPLICATES}, as the gap benchmark's)")
+    apart.add_argument("--markdown", action="store_true", help="Markdown tables")
+    apart.add_argument("--json", action="store_true", help="print one JSON object")
+    apart.set_defaults(func=cmd_separability)
 
     base = commands.add_parser("base", help="the base model's runs every signature of a "
                                "campaign shares (JSON summary)")
@@ -196,6 +210,78 @@ def cmd_show(args):
             cells = (r["feature"], f"{r['level']:g}", f"{r['base']:.4g}", f"{r['change']:+.3g}",
                      f"[{r['low']:+.3g}, {r['high']:+.3g}]", str(r["determined"]))
             print("| " + " | ".join(cells) + " |" if args.markdown else "  ".join(cells))
+    return 0
+
+
+def unmoved_features(signatures):
+    """The independent features with a finite base that no signature of ``signatures``
+    moves: at every level the 95 % interval of the change holds 0 (or the change is not
+    determined)."""
+    import math
+
+    moved, seen = set(), []
+    for signature in signatures:
+        for row in signature_rows(signature):
+            if not math.isfinite(row["base"]):
+                continue
+            if row["feature"] not in seen:
+                seen.append(row["feature"])
+            if row["low"] > 0 or row["high"] < 0:
+                moved.add(row["feature"])
+    return [name for name in seen if name not in moved]
+
+
+def cmd_separability(args):
+    from bpmpipe.effects.registry import PHYSICAL
+    from bpmpipe.gap.benchmark import diagnostic_noise
+    from bpmpipe.gap.diagnose import TARGET_FEATURES, read_signatures
+    from bpmpipe.gap.separability import separability
+    from bpmpipe.gap.thresholds import DETECTION_NORM
+
+    if args.replicates < 1:
+        raise InputError("--replicates", args.replicates, "at least 1 lab specimen per test")
+    if not Path(args.folder).is_dir():
+        raise InputError("DIR", args.folder, "a folder of signature files (*.nc)")
+    signatures = read_signatures(args.folder)
+    physical = [s for s in signatures if s.kind == PHYSICAL]
+    if len(physical) < 2:
+        raise InputError("DIR", args.folder, "a folder holding the signatures of at least "
+                         f"2 physical effects (it has {len(physical)})")
+    without = [s.effect for s in physical if "values" not in s.attrs]
+    if without:
+        raise InputError("DIR", args.folder, "signature files with their per-seed values "
+                         f"(those of {', '.join(without)} have none: written by hand?)")
+    artefacts = [s for s in signatures if s.kind != PHYSICAL]
+    noise = {}
+    for signature in physical:
+        names = [n for n in signature.features if n not in noise]
+        base = signature.attrs["values"][0][:, [signature.features.index(n) for n in names]]
+        noise.update(diagnostic_noise(base, names, args.replicates, artefacts))
+    pairs = separability(physical, noise)
+    unmoved = [n for n in unmoved_features(physical) if n not in TARGET_FEATURES]
+    if args.json:
+        print_json({"folder": str(args.folder), "replicates": args.replicates,
+                    "detection_norm": DETECTION_NORM, "unmoved": unmoved, "pairs": pairs})
+        return 0
+    print("features no physical effect moves (95 % interval holds 0 at every level; "
+          f"the targets {', '.join(TARGET_FEATURES)} are held by re-tuning): "
+          f"{', '.join(unmoved) or 'none'}")
+    sets = [" + ".join(r["tests"]) for r in pairs[0]["by_tests"]] if pairs else []
+    if args.markdown:
+        print("\n| pair (largest levels) | " + " | ".join(sets) + " | told apart by |")
+        print("|---|" + "---|" * (len(sets) + 1))
+    for pair in pairs:
+        a, b = pair["effects"]
+        cells = [f"{r['miss_first']:.1f} / {r['miss_second']:.1f}"
+                 + (" apart" if r["told_apart"] else "") for r in pair["by_tests"]]
+        by = " + ".join(pair["told_apart_by"]) if pair["told_apart_by"] else "none"
+        label = f"{a} {pair['levels'][0]:g}, {b} {pair['levels'][1]:g}"
+        if args.markdown:
+            print(f"| {label} | " + " | ".join(cells) + f" | {by} |")
+        else:
+            print(f"{label}: told apart by {by}; misses (norm, {b} mimicking {a} / "
+                  f"{a} mimicking {b}; apart at >= {DETECTION_NORM:g}): "
+                  + "; ".join(f"{s} {c}" for s, c in zip(sets, cells, strict=True)))
     return 0
 
 

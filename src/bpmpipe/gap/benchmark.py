@@ -50,13 +50,10 @@ from bpmpipe.data.atomic import write_text_atomic
 from bpmpipe.data.jsonable import plain
 from bpmpipe.effects.registry import NUMERICAL
 from bpmpipe.errors import FileInputError, InputError
+from bpmpipe.gap.thresholds import DETECTION_NORM
 
 #: salt of the case draws: the cases of seed S are fixed by S alone
 PLAN_SALT = 20261221
-#: the detection threshold of an effect: the level at which the Mahalanobis norm of its
-#: change, in units of the diagnosis' noise (diagonal), reaches this (as in the
-#: synthetic benchmark, bpmpipe.gap.synthetic.DETECTION_NORM)
-DETECTION_NORM = 4.0
 #: points of the level grid the threshold is searched on
 THRESHOLD_GRID = 200
 #: a drawn level closer than this fraction of the largest level to a measured level is

@@ -18,6 +18,7 @@ from bpmpipe.effects.registry import NUMERICAL, PHYSICAL
 from bpmpipe.effects.signature import Signature
 from bpmpipe.errors import InputError
 from bpmpipe.gap.residual import normal_draws
+from bpmpipe.gap.thresholds import DETECTION_NORM
 
 #: fifteen independent comparable features of a UCS test with lateral strain and a BTS
 FEATURES = ("peak_pa", "strain_at_peak", "young_pa", "poisson", "toe_fraction",
@@ -34,8 +35,6 @@ PAIRED_SCATTER = 0.3
 CURVATURE = 0.2
 #: Mahalanobis norm of an effect at its largest level, in units of the residual's noise
 FULL_NORM = 10.0
-#: the detection threshold: the level at which the effect's norm is this
-DETECTION_NORM = 4.0
 
 
 @dataclass

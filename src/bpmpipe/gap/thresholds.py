@@ -23,5 +23,10 @@ FIT_TOLERANCE = 1e-6
 PAIR_SWEEPS = 20
 #: points of the profile grid over one level of a pair (the other level profiled out)
 PAIR_PROFILE_POINTS = 81
+#: a change is detectable when its norm, in units of the diagnosis' noise (diagonal),
+#: reaches this: it sets the benchmarks' smallest drawn levels
+#: (:mod:`bpmpipe.gap.benchmark`, :mod:`bpmpipe.gap.synthetic`) and when two effects'
+#: signatures are told apart (:mod:`bpmpipe.gap.separability`)
+DETECTION_NORM = 4.0
 #: |z| at which the gap map's colour saturates
 Z_SATURATION = 4.0
