@@ -174,3 +174,17 @@ def test_min_p_by_hand():
     first = np.array([5.0, 4.0, 3.0, 1.0, 2.0])
     second = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
     assert _min_p(first, second) == pytest.approx(2 / 5)
+
+
+def test_the_runner_up_is_the_next_single_effect_or_the_single_a_pair_beat():
+    from types import SimpleNamespace
+
+    from bpmpipe.gap.diagnose import _runner_up
+
+    ranking = [{"effect": "flaws"}, {"effect": "heterogeneity"}, {"effect": "interlocking"}]
+    assert _runner_up(SimpleNamespace(verdict="flaws", kind="effect", ranking=ranking)) \
+        == "heterogeneity"
+    assert _runner_up(SimpleNamespace(verdict="flaws+interlocking", kind="pair",
+                                      ranking=ranking)) == "flaws"
+    assert _runner_up(SimpleNamespace(verdict="flaws", kind="effect",
+                                      ranking=ranking[:1])) is None

@@ -107,7 +107,8 @@ def test_a_reduced_benchmark_through_the_command_line(reduced, capsys):
                                         *[k for k in scores["confusion"]
                                           if k in ("flaws", "heterogeneity")]}
     for name in ("top1_accuracy", "false_alarm_rate", "unexplained_rate", "eta_coverage",
-                 "median_shrink", "wall_s", "serial_wall_s"):
+                 "median_shrink", "median_runner_up_shrink", "above_runner_up", "wall_s",
+                 "serial_wall_s"):
         assert name in scores
     assert scores["raw_cases"] == 1
     assert (out / "confusion.png").stat().st_size > 0
@@ -183,3 +184,16 @@ def test_the_threshold_counts_only_features_the_attribution_can_use():
     assert "ucs:poisson" not in kept and "ucs:peak_pa" in kept
     # ratios of moduli that are functions of other features are not counted twice
     assert "ucs:secant_over_tangent" not in kept and "ucs:initial_over_tangent" not in kept
+
+
+def test_the_named_effect_is_scored_against_the_runner_up_where_both_were_measured():
+    held = {"fitted_on": "the UCS features (the other tests held out)",
+            "held_out_gap": True, "shrink": 0.6, "overall": {"shrink": 0.7}}
+    assert benchmark._shrinks(held) == (0.6, 0.7)
+    # no gap on the held-out tests before: only the overall shrink counts
+    assert benchmark._shrinks({**held, "held_out_gap": False}) == (None, 0.7)
+    assert benchmark._shrinks({"reason": "the fitted level is 0"}) == (None, None)
+    assert benchmark._shrinks(None) == (None, None)
+    assert benchmark._beats([(0.6, 0.2), (0.1, 0.3), (None, 0.5), (0.4, None)]) == \
+        {"fraction": 0.5, "n": 2}
+    assert benchmark._beats([]) == {"fraction": None, "n": 0}

@@ -190,6 +190,21 @@ def test_a_shrink_on_tests_without_a_gap_is_called_noise(folder):
     assert "89 %" in shrink
 
 
+def test_the_runner_up_shrink_stands_beside_the_named_one(folder):
+    import copy
+
+    result = copy.deepcopy(RESULT)
+    result["runner_up_shrink"] = {**copy.deepcopy(RESULT["shrink"]), "effect": "heterogeneity",
+                                  "setting": [{"effect": "heterogeneity", "eta": 0.4}],
+                                  "chi2_after": 0.9, "shrink": 0.2562}
+    shrink = Page(build_gap_report(result, folder)).text["shrink"]
+    assert "runner-up, heterogeneity at eta = 0.4" in shrink and "26 %" in shrink
+    result["runner_up_shrink"] = {"effect": "heterogeneity",
+                                  "reason": "the fitted level is 0 on the fitting features"}
+    shrink = Page(build_gap_report(result, folder)).text["shrink"]
+    assert "heterogeneity, was not re-run: the fitted level is 0" in shrink
+
+
 def test_every_reason_is_shown_and_images_are_embedded(folder):
     path = write_gap_report(RESULT, folder)
     assert sorted(p.name for p in folder.iterdir()) == ["gap.html", "gap_map.png",

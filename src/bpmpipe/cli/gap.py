@@ -193,5 +193,6 @@ def cmd_gap_benchmark(args):
               f"unexplained {scores['unexplained_rate']:.3f} over "
               f"{scores['out_of_library']} out-of-library cases; eta coverage "
               f"{scores['eta_coverage']:.3f} (n {scores['eta_coverage_n']}); median "
-              f"held-out shrink {scores['median_shrink']}; wall {scores['wall_s']:.0f} s")
+              f"held-out shrink {scores['median_shrink']} (runner-up "
+              f"{scores['median_runner_up_shrink']}); wall {scores['wall_s']:.0f} s")
     return 0

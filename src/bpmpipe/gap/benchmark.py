@@ -450,13 +450,36 @@ def _median(values):
     return float(np.median(values)) if values else None
 
 
+def _shrinks(measured):
+    """(held-out shrink, overall shrink) of a gap.json shrink block: the held-out one
+    only where the level was fitted on the UCS features and the held-out tests showed a
+    gap beyond noise; None for what was not measured."""
+    measured = measured or {}
+    overall = (measured.get("overall") or {}).get("shrink")
+    held_out = measured.get("fitted_on", "").startswith("the UCS features") \
+        and measured.get("held_out_gap", False) and measured.get("shrink") is not None
+    return (float(measured["shrink"]) if held_out else None,
+            None if overall is None else float(overall))
+
+
+def _beats(pairs):
+    """``fraction`` and ``n`` of the (named, runner-up) shrinks, both measured, where
+    the named effect's is the larger."""
+    both = [(a, b) for a, b in pairs if a is not None and b is not None]
+    return {"fraction": sum(a > b for a, b in both) / len(both) if both else None,
+            "n": len(both)}
+
+
 def score_benchmark(out):
     """Score every diagnosed case of the benchmark in ``out`` against the answer key;
     write ``benchmark.json`` and ``confusion.png``.
 
     Beyond :func:`bpmpipe.gap.score.score`: ``median_shrink`` (held-out, over the effect
     cases whose named effect was added and re-simulated) and ``shrink_n``,
-    ``median_shrink_all`` and ``shrink_all_n`` (held out or not), ``raw_cases``,
+    ``median_shrink_all`` and ``shrink_all_n`` (held out or not); the runner-up's
+    ``median_runner_up_shrink``, ``runner_up_n``, ``median_runner_up_shrink_all``, and
+    ``above_runner_up`` (``_all``): how often the named effect shrinks the gap more,
+    where both were measured; ``raw_cases``,
     ``missing`` (cases not yet diagnosed), ``wall_s`` and ``serial_wall_s``."""
     from bpmpipe.gap.score import score
 
@@ -476,13 +499,9 @@ def score_benchmark(out):
                 last_end = max(last_end, wall.stat().st_mtime)
         result = json.loads(layout.gap(case.ident).read_text())
         scored.append({"truth": case.truth(), "result": result})
-        measured = result.get("shrink") or {}
-        shrink = measured.get("shrink")
-        overall = (measured.get("overall") or {}).get("shrink")
-        if case.in_library and case.mechanisms and overall is not None:
-            held_out = measured.get("fitted_on", "").startswith("the UCS features") \
-                and measured.get("held_out_gap", False)
-            shrinks.append((float(shrink) if held_out else None, float(overall)))
+        named = _shrinks(result.get("shrink"))
+        if case.in_library and case.mechanisms and named[1] is not None:
+            shrinks.append((*named, *_shrinks(result.get("runner_up_shrink"))))
     if not scored:
         raise InputError("benchmark", str(out), "at least one diagnosed case to score")
     scores = score(scored)
@@ -495,12 +514,19 @@ def score_benchmark(out):
         # over the effect cases whose named effect was added and re-simulated: held out
         # (level fitted on the UCS features, shrink measured on the other tests', where
         # those showed a gap beyond noise) and over every diagnostic feature (in sample)
-        "median_shrink": _median([h for h, _ in shrinks if h is not None]),
-        "shrink_n": sum(h is not None for h, _ in shrinks),
-        "median_shrink_all": _median([a for _, a in shrinks]),
+        "median_shrink": _median([s[0] for s in shrinks if s[0] is not None]),
+        "shrink_n": sum(s[0] is not None for s in shrinks),
+        "median_shrink_all": _median([s[1] for s in shrinks]),
         "shrink_all_n": len(shrinks),
-        # the runner-up's shrink would take a second re-tuned re-simulation per case
-        "runner_up_shrink": None,
+        # the same for the runner-up (the ranking's next single effect, added and
+        # re-simulated the same way on the same packings), and how often the named
+        # effect's shrink beats it where both were measured
+        "median_runner_up_shrink": _median([s[2] for s in shrinks if s[2] is not None]),
+        "runner_up_n": sum(s[2] is not None for s in shrinks),
+        "median_runner_up_shrink_all": _median([s[3] for s in shrinks
+                                                if s[3] is not None]),
+        "above_runner_up": _beats([(s[0], s[2]) for s in shrinks]),
+        "above_runner_up_all": _beats([(s[1], s[3]) for s in shrinks]),
         "missing": missing,
         # from the plan's start to the last case's end (pauses of a resumed benchmark
         # included), and the sum of the plan's and every case's own wall time

@@ -158,15 +158,16 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, runs=None,
     result["repick"] = _repick(result, model, store, tests, fresh, base, before, lab,
                                diagnostic, index, artefacts, physical, attribution,
                                attributed, seed)
-    result["shrink"] = None
+    result["shrink"] = result["runner_up_shrink"] = None
     if result["repick"]["closes"]:
         result["cannot_conclude"].append({"what": "shrink", "reason": "a re-pick within "
                                           "the solution family closes the gap: no effect "
                                           "to add"})
     elif attribution is not None and attribution.kind in ("effect", "pair"):
-        result["shrink"] = _measure_shrink(model, store, tests, base, before, attribution,
-                                           attributed, lab, diagnostic, index, artefacts,
-                                           usable, first + seeds, seeds, seed)
+        result["shrink"], result["runner_up_shrink"] = named_and_runner_up_shrinks(
+            attribution, attributed, usable, seed, model=model, store=store, tests=tests,
+            base=base, before=before, lab=lab, diagnostic=diagnostic, index=index,
+            artefacts=artefacts, first_seed=first + seeds, seeds=seeds)
     elif attribution is not None:
         result["cannot_conclude"].append({"what": "shrink", "reason":
                                           f"the verdict is {attribution.verdict!r}: no "
@@ -208,39 +209,74 @@ def _repick(result, model, store, tests, seeds, base, before, lab, diagnostic, i
     return repick
 
 
-def _measure_shrink(model, store, tests, base, before, attribution, attributed, lab,
-                    diagnostic, index, artefacts, signatures, first_seed, seeds, seed):
-    """The gap before and after the named effect(s) at their estimated levels, on
-    fresh packings; held out: the level fitted on the UCS features the attribution used
-    (``attributed``) only when other tests are there to measure the shrink on.
+def named_and_runner_up_shrinks(attribution, attributed, signatures, seed, **shrink_of):
+    """The shrink of the verdict's effect (or pair) and of the runner-up
+    (:func:`_runner_up`, None when there is none), each added at its level, re-tuned and
+    re-run on the same fresh packings (``shrink_of``: :func:`_measure_shrink`'s
+    arguments but ``plan``)."""
+    by_name = {s.effect: s for s in signatures}
+    before = shrink_of["before"]
+    named = _measure_shrink(**shrink_of, plan=_added(attribution, attribution.verdict,
+                                                      before, attributed, by_name, seed))
+    runner_up = _runner_up(attribution)
+    if runner_up is None:
+        return named, None
+    return named, {"effect": runner_up, **_measure_shrink(
+        **shrink_of, plan=_added(attribution, runner_up, before, attributed, by_name,
+                                 seed))}
+
+
+def _runner_up(attribution):
+    """The single effect the verdict is compared with: the ranking's second for an
+    effect verdict, its first (the single effect the pair improved on) for a pair;
+    None when the ranking holds no such effect."""
+    named = attribution.verdict.split("+")
+    singles = [r["effect"] for r in attribution.ranking]
+    if attribution.kind == "pair":
+        return singles[0] if singles else None
+    others = [e for e in singles if e not in named]
+    return others[0] if others else None
+
+
+def _added(attribution, effect, before, attributed, by_name, seed):
+    """What adding ``effect`` (a single effect of the ranking, or the verdict's pair)
+    means: its setting, the features its shrink is measured on and those its level was
+    fitted on.  Held out: the level fitted on the UCS features the attribution used
+    (``attributed``), only when other tests are there to measure the shrink on; a
+    pair's levels are the pair fit's, over every feature."""
+    names = before.residual.names
+    ucs = [n for n in names if n.startswith("ucs:")]
+    held_out = [n for n in names if not n.startswith("ucs:")]
+    if "+" in effect:
+        pair = next(p for p in attribution.pairs if p["effect"] == effect)
+        setting = tuple((e, float(v)) for e, v in zip(effect.split("+"), pair["eta"],
+                                                      strict=True) if v > 0)
+        return {"setting": setting, "held_out": list(names),
+                "fitted_on": "every diagnostic feature (no other test to hold out)"}
+    if held_out and any(n in attributed for n in ucs):
+        # over the features the attribution used: the others are not determined by
+        # every signature (a NaN change would void the fit)
+        fitting = [n for n in ucs if n in attributed]
+        fit, _ = fit_effect(before.residual.select(fitting), by_name[effect], seed=seed)
+        eta = float(fit.eta[0])
+        return {"setting": ((effect, eta),) if eta > 0 else (), "held_out": held_out,
+                "fitted_on": "the UCS features (the other tests held out)"}
+    top = next(r for r in attribution.ranking if r["effect"] == effect)
+    return {"setting": ((effect, float(top["eta"])),) if top["eta"] > 0 else (),
+            "held_out": list(names),
+            "fitted_on": "every diagnostic feature (no other test to hold out)"}
+
+
+def _measure_shrink(model, store, tests, base, before, lab, diagnostic, index, artefacts,
+                    first_seed, seeds, plan):
+    """The gap before and after the effect(s) of ``plan`` (:func:`_added`) at their
+    levels, re-tuned to the targets, on fresh packings.
 
     Besides the shrink on the features it is measured on, ``held_out_gap`` says whether
     those showed a gap beyond noise before (chi2 above its noise floor, one per
     feature: otherwise the held-out shrink is a ratio of noise), and ``overall`` is the
     shrink over every diagnostic feature (in sample where the level was fitted)."""
-    by_name = {s.effect: s for s in signatures}
-    names = before.residual.names
-    ucs = [n for n in names if n.startswith("ucs:")]
-    held_out = [n for n in names if not n.startswith("ucs:")]
-    fitted_on = "every diagnostic feature (no other test to hold out)"
-    if attribution.kind == "pair":
-        pair = next(p for p in attribution.pairs if p["effect"] == attribution.verdict)
-        setting = tuple((e, float(v)) for e, v in zip(pair["effect"].split("+"), pair["eta"],
-                                                      strict=True) if v > 0)
-        held_out = list(names)
-    elif held_out and any(n in attributed for n in ucs):
-        # over the features the attribution used: the others are not determined by
-        # every signature (a NaN change would void the fit)
-        fitting = [n for n in ucs if n in attributed]
-        fit, _ = fit_effect(before.residual.select(fitting), by_name[attribution.verdict],
-                            seed=seed)
-        eta = float(fit.eta[0])
-        setting = ((attribution.verdict, eta),) if eta > 0 else None
-        fitted_on = "the UCS features (the other tests held out)"
-    else:
-        top = next(r for r in attribution.ranking if r["effect"] == attribution.verdict)
-        setting = ((top["effect"], float(top["eta"])),) if top["eta"] > 0 else None
-        held_out = list(names)
+    setting, held_out = plan["setting"], plan["held_out"]
     if not setting:
         return {"reason": "the fitted level is 0 on the fitting features"}
     fresh = list(range(first_seed, first_seed + seeds))
@@ -250,11 +286,11 @@ def _measure_shrink(model, store, tests, base, before, attribution, attributed, 
                                  tolerances=model.tolerances)
     after = discrepancy(lab, diagnostic, after_runs.values[:, index], artefacts)
     measured = _shrink(before, after, held_out)
-    overall = _shrink(before, after, list(names))
+    overall = _shrink(before, after, list(before.residual.names))
     # with no gap left, each z^2 is about 1: the chi2 the shrink cannot go below
     floor = float(len(measured["features"])) if measured else None
     return {"setting": [{"effect": e, "eta": v} for e, v in setting],
-            "fitted_on": fitted_on, "seeds": fresh,
+            "fitted_on": plan["fitted_on"], "seeds": fresh,
             "retune": {"strength_factor": after_runs.strength_factor,
                        "modulus_factor": after_runs.modulus_factor,
                        "target_errors": after_runs.target_errors},

@@ -412,7 +412,23 @@ def _shrink(result):
             f"</b>: the gap shrinks by <b>{100 * shrink['shrink']:.0f} %</b>. The noise "
             f"floor, what is left when only noise remains, is about "
             f"{_num(shrink.get('noise_floor_chi2'))} (one per feature): a shrink cannot go "
-            "below it.</p>", *_shrink_caveat(shrink), _table(table)]
+            "below it.</p>", *_shrink_caveat(shrink), *_runner_up(result), _table(table)]
+
+
+def _runner_up(result):
+    """The runner-up effect's shrink, added and re-run the same way: the yardstick of
+    the named effect's."""
+    other = result.get("runner_up_shrink")
+    if not other:
+        return []
+    if "chi2_before" not in other:
+        return [f"<p>The runner-up, {_e(other['effect'])}, was not re-run: "
+                f"{_e(other.get('reason', 'no common feature'))}.</p>"]
+    setting = " and ".join(f"{s['effect']} at eta = {s['eta']:.3g}" for s in other["setting"])
+    return [f"<p>For comparison, the runner-up, {_e(setting)}, added and re-run the same "
+            f"way on the same packings, takes the sum of z² over its "
+            f"{len(other['features'])} feature(s) from {other['chi2_before']:.3g} to "
+            f"{other['chi2_after']:.3g}: {100 * other['shrink']:.0f} %.</p>"]
 
 
 def _shrink_caveat(shrink):
