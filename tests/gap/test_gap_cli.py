@@ -7,6 +7,7 @@ family's extremes."""
 import json
 import shutil
 
+import pandas as pd
 import pytest
 
 from bpmpipe.cli.main import main
@@ -23,6 +24,19 @@ VERDICT_KINDS = {"none", "effect", "pair", "indistinguishable", "unexplained", "
 LOW = {**PICK, "bond.stiffness_ratio": 1.0, "bond.effective_modulus": 6.5e10}
 HIGH = {**PICK, "bond.stiffness_ratio": 4.0, "bond.effective_modulus": 1.05e11}
 FAMILY_TOLERANCE = {"ucs": 0.15, "young": 0.15, "poisson": 0.5}
+#: coded positions of the members of the hand-made family.csv along that trade-off
+FAMILY_STEPS = (-1.0, -0.5, 0.0, 0.5, 1.0)
+
+
+def _member(t):
+    """The member at coded position t in [-1, 1] (LOW at -1, the pick at 0, HIGH at 1)."""
+    end = LOW if t < 0 else HIGH
+    return {k: PICK[k] + abs(t) * (end[k] - PICK[k]) for k in PICK}
+
+
+def _coded(t):
+    return {k: (t if k in ("bond.stiffness_ratio", "bond.effective_modulus") else 0.0)
+            for k in PICK}
 
 
 @pytest.fixture(scope="module")
@@ -49,9 +63,15 @@ def family(made):
     root, first, _, _ = made
     campaign = write_campaign(root / "family", tolerance=FAMILY_TOLERANCE)
     record = json.loads((campaign / "optimum.json").read_text())
+    record["pick"]["coded"] = _coded(0.0)
     record["extremes"] = [{"end": end, "varied": "bond.stiffness_ratio", "natural": member,
-                           "coded": {}} for end, member in (("low", LOW), ("high", HIGH))]
+                           "coded": _coded(t)}
+                          for end, member, t in (("low", LOW, -1.0), ("high", HIGH, 1.0))]
     (campaign / "optimum.json").write_text(json.dumps(record))
+    # family.csv: five members along the same trade-off, the two ends the extremes
+    rows = [{**{f"coded.{k}": v for k, v in _coded(t).items()}, **_member(t)}
+            for t in FAMILY_STEPS]
+    pd.DataFrame(rows).to_csv(campaign / "family.csv", index=False)
     shutil.copytree(first / "signatures", campaign / "signatures")
     maker = write_campaign(root / "maker", tolerance=FAMILY_TOLERANCE)
     (maker / "optimum.json").write_text(json.dumps({"reachable": True,
@@ -120,7 +140,15 @@ def test_a_re_pick_within_the_family_comes_first(family):
     result = json.loads((out / "gap.json").read_text())
     repick = result["repick"]
     tried = {m["end"]: m for m in repick["tried"]}
-    assert set(tried) == {"low", "high"} and repick["runs"] == 2 * 2 * 1
+    assert set(tried) == {"low", "high", "member 0"}
+    # the probes (the two ends of the family's one principal axis) are the extremes'
+    # settings again, and the predicted member one of them: read from the cache
+    family = repick["family"]
+    assert family["probes"] == [0, 4] and repick["runs"] == 4 * 2 * 1
+    # the family's linear response points at the member that made the data
+    assert family["predicted_row"] == 0
+    assert family["predicted_chi2"] < family["pick_chi2"]
+    assert tried["member 0"]["closes"] and tried["member 0"]["row"] == 0
     # the member that made the data is nearer to them than the pick, and than the other end
     assert tried["low"]["chi2"] < tried["low"]["pick_chi2"]
     assert tried["low"]["chi2"] < tried["high"]["chi2"]

@@ -1,14 +1,25 @@
 """The re-pick's inputs and trigger without a run: the family's extremes read from
-optimum.json (or why there are none), and when the pick has a gap worth re-picking for.
-The runs themselves are tested end to end in test_gap_cli.py."""
+optimum.json (or why there are none), when the pick has a gap worth re-picking for, and
+the family-wide prediction (probes, linear response, predicted sum of z^2) on exact
+answers.  The runs themselves are tested end to end in test_gap_cli.py."""
 
 import json
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from bpmpipe.campaign.layout import CampaignLayout
-from bpmpipe.gap.repick import chi2_over, family_extremes, pick_has_gap
+from bpmpipe.errors import FileInputError
+from bpmpipe.gap.repick import (
+    chi2_over,
+    family_extremes,
+    linear_response,
+    pick_has_gap,
+    predicted_chi2,
+    probe_rows,
+    read_family,
+)
 from bpmpipe.gap.where import GapMap
 
 
@@ -59,3 +70,60 @@ def test_chi2_over_the_features_both_concluded():
     gap = _gap((2.0, False), (3.0, True))
     assert chi2_over(gap, ["ucs:f0", "ucs:f1"]) == 13.0
     assert chi2_over(gap, ["ucs:f1", "ucs:absent"]) == 9.0
+
+
+def test_the_probes_are_both_ends_of_each_principal_axis():
+    # members on a plane of the coded box, a cross: nine along (1, 1, 0, 0) / sqrt 2 and
+    # four along the third factor (uncorrelated, so those are the principal axes)
+    t = np.concatenate([np.linspace(-1.0, 1.0, 9), np.zeros(4)])
+    u = np.concatenate([np.zeros(9), [-0.3, -0.15, 0.15, 0.3]])
+    coded = np.column_stack([t, t, u, np.zeros(13)])
+    assert probe_rows(coded) == [0, 8, 9, 12]
+    # the same family with its members in another order: the same members
+    order = np.random.default_rng(3).permutation(13)
+    assert [int(order[r]) for r in probe_rows(coded[order])] == [0, 8, 9, 12]
+    # a family on a line has one axis only; its sign does not change the order
+    assert probe_rows(np.column_stack([t[:9], -2 * t[:9], np.zeros(9)])) == [8, 0]
+
+
+def test_the_linear_response_is_exact_on_linear_changes():
+    rng = np.random.default_rng(4)
+    response = rng.normal(size=(3, 4))
+    offsets = rng.normal(size=(8, 4))
+    changes = offsets @ response.T
+    changes[2, 1] = np.nan   # a feature one member did not give: fitted on the others
+    changes[:, 2] = np.nan   # a feature no member gave
+    changes[1:, 2] = np.nan
+    found = linear_response(offsets, changes)
+    assert found[0] == pytest.approx(response[0], rel=1e-10)
+    assert found[1] == pytest.approx(response[1], rel=1e-10)
+    assert np.all(np.isnan(found[2]))
+
+
+def test_the_predicted_chi2_of_a_member_is_the_residual_left_by_its_change():
+    rows = [{"feature": "ucs:a", "difference": 3.0, "var_lab": 0.5, "var_model": 0.3,
+             "var_form": 0.2},
+            {"feature": "ucs:b", "difference": -1.0, "var_lab": 4.0, "var_model": 0.0,
+             "var_form": 0.0}]
+    before = GapMap(rows, [], None)
+    response = np.array([[1.0, 0.0], [0.0, 2.0], [np.nan, 1.0]])
+    offsets = np.array([[0.0, 0.0], [3.0, 0.0], [1.0, -0.5]])
+    chi2, names = predicted_chi2(before, ["ucs:a", "ucs:b", "ucs:c"], response, offsets)
+    # ucs:c has no prediction and the pick no row for it: left out of every sum
+    assert names == ["ucs:a", "ucs:b"]
+    assert chi2 == pytest.approx([9.0 + 0.25, 0.0 + 0.25, 4.0 + 0.0])
+
+
+def test_the_family_is_read_from_family_csv(tmp_path):
+    layout = _layout(tmp_path, {"reachable": True, "pick": {}})
+    assert read_family(layout)[1].shape == (0, 0)
+    (tmp_path / "family.csv").write_text(
+        "coded.bond.cohesion,coded.bond.friction_angle,bond.cohesion,bond.friction_angle,"
+        "predicted.ucs\n-0.5,1.0,1.5e8,45.0,2e8\n0.5,-1.0,2.5e8,15.0,2e8\n")
+    factors, coded, natural = read_family(layout)
+    assert factors == ["bond.cohesion", "bond.friction_angle"]
+    assert coded.tolist() == [[-0.5, 1.0], [0.5, -1.0]]
+    assert natural[1] == {"bond.cohesion": 2.5e8, "bond.friction_angle": 15.0}
+    (tmp_path / "family.csv").write_text("coded.bond.cohesion\n0.1\n")
+    with pytest.raises(FileInputError, match="family.csv"):
+        read_family(layout)

@@ -37,7 +37,7 @@ from bpmpipe.gap.attribute import attribute, fit_effect
 from bpmpipe.gap.labtable import lab_table, tests_of
 from bpmpipe.gap.overlay import lab_curves, model_curves, write_overlays
 from bpmpipe.gap.repick import pick_has_gap, try_repick
-from bpmpipe.gap.report import write_gap_report
+from bpmpipe.gap.report import member_words, write_gap_report
 from bpmpipe.gap.where import discrepancy
 from bpmpipe.lab.labdata import read_labdata
 
@@ -202,7 +202,7 @@ def _repick(result, model, store, tests, seeds, base, before, lab, diagnostic, i
         result["verdict"], result["kind"] = "repick", "repick"
         result["statement"] = (
             f"re-picking within the calibration's solution family best explains the gap: "
-            f"at the family's {member['end']} end (varying {member['varied']}) no feature "
+            f"at {member_words(member)} no feature "
             f"departs significantly from the lab and the targets still hold "
             f"(chi-square {member['chi2']:.3g} against the pick's "
             f"{member['pick_chi2']:.3g}); no unmodelled effect is needed")

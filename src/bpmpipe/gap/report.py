@@ -200,7 +200,7 @@ def _how_sure(result):
     if kind == "repick":
         repick = result["repick"]
         m = next(m for m in repick["tried"] if m["end"] == repick["closing_member"])
-        out.append(f"At the family's {_e(m['end'])} end: no feature departs significantly, "
+        out.append(f"At {_e(member_words(m))}: no feature departs significantly, "
                    f"the gap test gives p = {_num(m.get('gap_p'))}, Σz² is "
                    f"{m['chi2']:.3g} against the pick's {m['pick_chi2']:.3g}, and its UCS "
                    f"and E are {100 * m['target_errors']['ucs']:+.1f} % and "
@@ -350,6 +350,14 @@ def _ranking(result):
     return parts
 
 
+def member_words(member):
+    """A member of the re-pick in words: an extreme, or a family.csv row."""
+    if member.get("row") is not None:
+        return (f"family member {member['row']} (row {member['row']} of family.csv, the "
+                "best predicted by the family's linear response)")
+    return f"the family's {member['end']} end (varying {member['varied']})"
+
+
 def _repick(result):
     repick = result.get("repick")
     if repick is None:
@@ -357,15 +365,17 @@ def _repick(result):
     parts = ["<h2>First: would another member of the calibration's family do?</h2>",
              "<p>The calibration has more micro-parameters than targets, so a family of "
              "settings hits the targets equally well; the campaign kept one, the pick. "
-             "Before any missing mechanism is named, the family's two extremes are run on "
-             "your tests, on the pick's packings: if one of them removes the departures, "
-             "the gap is the pick's, not the model's.</p>"]
+             "Before any missing mechanism is named, the family's two extremes, and the "
+             "member its linear response predicts to fit your data best, are run on your "
+             "tests, on the pick's packings: if one of them removes the departures, the "
+             "gap is the pick's, not the model's.</p>"]
     if not repick.get("tried"):
         parts.append(f"<p>Not tried: {_e(repick.get('reason'))}.</p>")
         return parts
     rows = []
     for m in repick["tried"]:
-        rows.append({"member": f"{m['end']} end of {m['varied']}",
+        rows.append({"member": (f"row {m['row']} (predicted best)" if m.get("row") is not None
+                                else f"{m['end']} end of {m['varied']}"),
                      "factors": "; ".join(f"{k} = {v:.4g}" for k, v in m["natural"].items()),
                      "UCS vs pick": f"{100 * m['target_errors']['ucs']:+.2f} %",
                      "E vs pick": f"{100 * m['target_errors']['young']:+.2f} %",
@@ -375,8 +385,9 @@ def _repick(result):
                      "gap test p": _num(m.get("gap_p")),
                      "closes the gap": "yes" if m["closes"] else "no"})
     parts.append(_table(pd.DataFrame(rows)))
-    parts.append("<p>" + (f"A re-pick closes the gap: the {_e(repick['closing_member'])} "
-                          "end. " if repick["closes"] else
+    closing = next((m for m in repick["tried"] if m["end"] == repick["closing_member"]), None)
+    parts.append("<p>" + (f"A re-pick closes the gap: {_e(member_words(closing))}. "
+                          if repick["closes"] else
                           "No member tried closes the gap, so the mechanisms are compared "
                           "next. ")
                  + f"Closing means: {_e(repick['criterion'])}. Cost: {repick['runs']} "
