@@ -104,6 +104,8 @@ def signature_level_files(effect):
 
 # ---- the gap diagnosis and its blind benchmark (gap.smk)
 LAB_DATA = CAMPAIGN.config["lab"]
+# fresh packings of the diagnosing model (bpmpipe gap --seeds), the benchmark's too
+GAP_DIAGNOSIS_SEEDS = CAMPAIGN.config["gap_benchmark"]["seeds"]
 GAP_DIR = f"{CAMPAIGN_DIR}/gap"
 GAP_BENCHMARK = CAMPAIGN.config["gap_benchmark"]
 GAP_BENCHMARK_DIR = (

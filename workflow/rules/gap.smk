@@ -20,13 +20,16 @@ rule gap_diagnosis:
         campaign=lambda wildcards, input: str(Path(input.optimum).parent),
         signatures=lambda wildcards, input: str(Path(input.signatures[0]).parent),
         out=lambda wildcards, output: str(Path(output[0]).parent),
+    # one worker process per fresh packing at most (Snakemake gives at most --cores)
+    threads: GAP_DIAGNOSIS_SEEDS
     resources:
         tasks=1,
     log:
         L.log("gap", "diagnosis"),
     shell:
         "bpmpipe gap --lab {input.lab} --campaign {params.campaign}"
-        " --signatures {params.signatures} --out {params.out} --quiet > {log} 2>&1"
+        " --signatures {params.signatures} --out {params.out} --seeds"
+        f" {GAP_DIAGNOSIS_SEEDS} --workers {{threads}} --quiet > {{log}} 2>&1"
 
 
 rule gap:

@@ -25,13 +25,16 @@ rule signature_base:
     params:
         campaign=lambda wildcards, input: str(Path(input.optimum).parent),
         options=SIGNATURE_OPTIONS,
+    # every job after it waits for it: one worker process per paired seed at most
+    # (Snakemake gives at most --cores)
+    threads: SIGNATURES["seeds"]
     resources:
         tasks=1,
     log:
         L.log("signatures", "base"),
     shell:
         "bpmpipe effect base --campaign {params.campaign} {params.options}"
-        " --out {output} > {log} 2>&1"
+        " --workers {threads} --out {output} > {log} 2>&1"
 
 
 # lint: software is the bpmpipe environment (common.smk)

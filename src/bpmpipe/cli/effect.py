@@ -10,7 +10,13 @@ and exit 2, with nothing written.
 import json
 from pathlib import Path
 
-from bpmpipe.cli.options import check_out, print_json, say
+from bpmpipe.cli.options import (
+    add_workers_option,
+    check_out,
+    check_workers,
+    print_json,
+    say,
+)
 from bpmpipe.errors import InputError
 
 #: tests and paired seeds of a signature unless given
@@ -93,6 +99,7 @@ def _add_run_options(p, out_help):
                    help="folder of the cached runs and specimens (default: the output's "
                         "folder); a rerun reads finished runs from it")
     p.add_argument("--out", required=True, metavar="FILE", help=out_help)
+    add_workers_option(p)
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
 
@@ -300,10 +307,11 @@ def _prepare(args, suffix):
     tests = parse_tests(args.tests)
     if args.seeds < 2:
         raise InputError("--seeds", args.seeds, "at least 2 paired seeds (default 5)")
+    check_workers(args.workers)
     model = CalibratedModel.from_campaign(args.campaign)
     seeds = check_seeds(model.seeds(args.seeds, args.first_seed))
     cache = args.cache if args.cache is not None else Path(args.out).parent
-    store = model.store(cache, None if args.quiet else say)
+    store = model.store(cache, None if args.quiet else say, args.workers)
     return model, seeds, tests, store
 
 

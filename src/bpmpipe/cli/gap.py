@@ -8,7 +8,13 @@ exit 2, nothing written.
 
 from pathlib import Path
 
-from bpmpipe.cli.options import check_out, print_json, say
+from bpmpipe.cli.options import (
+    add_workers_option,
+    check_out,
+    check_workers,
+    print_json,
+    say,
+)
 from bpmpipe.errors import InputError
 from bpmpipe.gap.benchmark import DEFAULT_SIZES
 
@@ -30,6 +36,7 @@ def register(sub):
                      help="fresh packings of the model (default 5)")
     gap.add_argument("--seed", type=int, default=0, metavar="S",
                      help="seed of the bootstraps (default 0)")
+    add_workers_option(gap)
     gap.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     gap.add_argument("--json", action="store_true", help="print gap.json on stdout")
     gap.set_defaults(func=cmd_gap)
@@ -104,13 +111,15 @@ def cmd_gap(args):
 
     if args.seeds < 2:
         raise InputError("--seeds", args.seeds, "at least 2 fresh packings")
+    check_workers(args.workers)
     if not Path(args.lab).is_file():
         raise InputError("--lab", args.lab, "an existing lab data set (.yaml)")
     model = CalibratedModel.from_campaign(args.campaign)
     folder = Path(args.signatures) if args.signatures else model.layout.root / "signatures"
     signatures = read_signatures(folder) if folder.is_dir() else []
     result = diagnose(args.lab, model, signatures, args.out, seeds=args.seeds,
-                      seed=args.seed, progress=None if args.quiet else say)
+                      seed=args.seed, progress=None if args.quiet else say,
+                      workers=args.workers)
     if not args.quiet:
         say(f"gap: verdict {result['verdict']}; wrote {Path(args.out) / 'gap.json'}")
     if args.json:

@@ -125,6 +125,19 @@ def print_json(obj):
     print(json.dumps(plain(obj)))
 
 
+def add_workers_option(p):
+    """``--workers N``: processes that simulate a batch of runs at once."""
+    p.add_argument("--workers", type=int, default=1, metavar="N",
+                   help="processes that simulate the runs of a batch (its packing seeds) "
+                        "at once, one core each (default 1)")
+
+
+def check_workers(workers):
+    """Refuse fewer than one worker process."""
+    if workers < 1:
+        raise InputError("--workers", workers, "at least 1 process")
+
+
 def check_out(path, option):
     """Refuse an output file name ``path`` (of ``option``) that is a folder."""
     if path is not None and Path(path).is_dir():

@@ -85,9 +85,10 @@ class CalibratedModel:
             return list(range(first_seed, first_seed + count))
         return campaign_signature_seeds(self.layout, count)
 
-    def store(self, folder, progress=None):
-        """A :class:`RunStore` in ``folder`` that reuses the campaign's specimens."""
-        return RunStore(folder, self.layout.specimen, progress)
+    def store(self, folder, progress=None, workers=1):
+        """A :class:`RunStore` in ``folder`` that reuses the campaign's specimens and
+        simulates with ``workers`` processes."""
+        return RunStore(folder, self.layout.specimen, progress, workers)
 
 
 def campaign_signature_seeds(layout, count):

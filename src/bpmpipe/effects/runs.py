@@ -197,6 +197,9 @@ class RunStore:
         ``config_hash`` is that of the run's specimen parameters.
     progress : callable, optional
         Receives a line per run.
+    workers : int
+        Processes that simulate the missing runs of one batch at once
+        (:meth:`prefetch`); 1: every run in this process, one after the other.
     simulated : list
         Run files made by this store (not read from the cache), in order.
     """
@@ -204,6 +207,7 @@ class RunStore:
     root: Path
     campaign_specimen: object = None
     progress: object = None
+    workers: int = 1
     simulated: list = field(default_factory=list)
 
     def __post_init__(self):
@@ -240,6 +244,36 @@ class RunStore:
         save_specimen(specimen, path, provenance(specimen_params, seed=seed))
         return specimen
 
+    def prefetch(self, jobs):
+        """Simulate the runs of ``jobs`` (``(test, params)`` pairs) not cached yet,
+        :attr:`workers` processes at a time, so that :meth:`run` then reads them.
+
+        One process takes every run of one packing seed (they share its specimens: one
+        genesis each, never two processes making the same file).  A run is the same
+        file whichever process made it: each is a serial simulation of its parameters.
+        With one worker, or fewer than two seeds to run, nothing happens here and
+        :meth:`run` simulates as it goes.
+        """
+        from concurrent.futures import ProcessPoolExecutor
+        from multiprocessing import get_context
+
+        by_seed = {}
+        for test, params in jobs:
+            if not self.run_path(test, params).exists():
+                by_seed.setdefault(params["specimen.seed"], []).append((test, params))
+        if self.workers < 2 or len(by_seed) < 2:
+            return
+        # spawn, not fork: the parent may hold BLAS or numba threads a fork would copy
+        # mid-flight
+        with ProcessPoolExecutor(min(self.workers, len(by_seed)),
+                                 mp_context=get_context("spawn")) as pool:
+            for seed, made in zip(by_seed, pool.map(
+                    _run_batch, [(self.root, self.campaign_specimen, batch)
+                                 for batch in by_seed.values()]), strict=True):
+                self.simulated += made
+                self.say(f"signature: seed {seed}: {len(made)} run(s) simulated in a "
+                         "worker process")
+
     def run(self, test, params):
         """The responses of ``test`` at ``params`` (a cached run, or a new one).
 
@@ -274,6 +308,16 @@ class RunStore:
         write_run(path, curves=result.curves, responses=result.responses, params=params,
                   provenance=provenance(params, seed=seed),
                   breaks=result.model.gathered_breaks(), test=test.kind)
+
+
+def _run_batch(task):
+    """Worker of :meth:`RunStore.prefetch`: run ``(test, params)`` pairs into the
+    store at ``root``; returns the files it made."""
+    root, campaign_specimen, batch = task
+    store = RunStore(root, campaign_specimen)
+    for test, params in batch:
+        store.run(test, params)
+    return store.simulated
 
 
 def _file_hash(path):
@@ -327,6 +371,7 @@ def _ucs_targets(store, params, seeds, label):
     """Mean UCS and E over the seeds (NaN-free seeds only) of UCS runs at ``params``."""
     ucs_test = VirtualTest("ucs")
     found = {name: [] for name in retune.TARGETS}
+    store.prefetch([(ucs_test, {**params, "specimen.seed": seed}) for seed in seeds])
     for seed in seeds:
         r = store.run(ucs_test, {**params, "specimen.seed": seed})
         for name, variable in retune.TARGETS.items():
@@ -419,6 +464,8 @@ def measure_setting(store, base_params, setting, seeds, tests, *, wanted=None,
                       f"tolerance after {result.rounds} rounds (UCS "
                       f"{result.target_errors['ucs']:+.2%}, E "
                       f"{result.target_errors['young']:+.2%}); recorded as reached")
+    store.prefetch([(test, {**result.params, "specimen.seed": seed})
+                    for seed in seeds for test in tests])
     rows = []
     for seed in seeds:
         row = []

@@ -87,14 +87,15 @@ def _determined_by_all(residual, signatures, cannot):
 
 
 def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, runs=None,
-             progress=None):
+             progress=None, workers=1):
     """Diagnose the gap of ``model`` (a :class:`~bpmpipe.effects.measure.CalibratedModel`)
     on the lab data at ``lab_path`` with the library's ``signatures``; write
     ``out/gap.json``, ``out/gap_map.png``, the overlays and ``out/gap.html`` and return
     the JSON-able result (gap.json's content).  The runs are cached in ``runs``
     (default ``out/runs``): diagnoses of one campaign sharing a folder share the
     calibrated model's runs on the same fresh seeds, and the solution family's extremes'
-    runs of the re-pick too."""
+    runs of the re-pick too.  ``workers`` processes simulate the runs of each batch at
+    once (:meth:`bpmpipe.effects.runs.RunStore.prefetch`)."""
     out = Path(out)
     data = read_labdata(lab_path)
     tests = tests_of(data)
@@ -112,7 +113,7 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, runs=None,
 
     first = max(campaign_seeds(model.layout), default=0) + SEED_OFFSET
     fresh = list(range(first, first + seeds))
-    store = model.store(Path(runs) if runs else out / "runs", progress)
+    store = model.store(Path(runs) if runs else out / "runs", progress, workers)
     base = measure_setting(store, model.params, (), fresh, tests)
     names = feature_names(tests)
     diagnostic = [n for n in names if n not in TARGET_FEATURES]
