@@ -258,7 +258,10 @@ def _family_prediction(model, before, diagnostic, index, base, extremes, extreme
     """The family-wide prediction of the module docstring: ``(record, best)``, best
     ``(row, natural, runs)`` of the member to judge, or None (with the reason in the
     record)."""
-    factors, coded, natural = read_family(model.layout)
+    try:
+        factors, coded, natural = read_family(model.layout)
+    except FileInputError as error:
+        return {"reason": str(error)}, None
     if len(coded) < FAMILY_MIN_MEMBERS:
         return {"reason": f"family.csv holds {len(coded)} member(s): at least "
                           f"{FAMILY_MIN_MEMBERS} are needed to predict across it"}, None
