@@ -151,6 +151,9 @@ class TooWeakAsIs:
     def say(self, text):
         pass
 
+    def prefetch(self, jobs):
+        pass  # every run is made on demand
+
     def run(self, test, params):
         strength = params["bond.tensile_strength"]
         self.runs.append(strength)
