@@ -126,14 +126,16 @@ def test_the_command_reads_a_folder_and_prints_every_pair(tmp_path, capsys):
     assert by[("flaws", "interlocking")] == ["ucs", "bts"]
     assert by[("flaws", "platen_friction")] == ["ucs", "triaxial_10MPa"]
     assert "triaxial_10MPa:peak_pa" not in out["unmoved"]
-    code, table, _ = _cli(capsys, tmp_path, "--markdown")
+    code, table, _ = _cli(capsys, tmp_path, "--markdown", "--plot", tmp_path / "map.png")
     assert code == 0 and "| flaws 1, interlocking 1 |" in table
+    assert (tmp_path / "map.png").read_bytes()[:4] == b"\x89PNG"
 
 
 @pytest.mark.parametrize("args, words", [
     (["{tmp}/none"], "DIR = "),
     (["{tmp}", "--replicates", "0"], "--replicates = 0"),
     (["{tmp}"], "at least 2 physical effects (it has 1)"),
+    (["{tmp}", "--plot", "{tmp}/map.pdf"], "--plot = "),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args, words):
     _signature_file(tmp_path / "flaws.nc", "flaws", [5.0, 5.0, 6.0, 0.0])

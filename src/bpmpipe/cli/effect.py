@@ -75,6 +75,9 @@ def register(sub):
                        help="lab specimens per test the diagnosis would have (default "
                             f"{DEFAULT_REPLICATES}, as the gap benchmark's)")
     apart.add_argument("--markdown", action="store_true", help="Markdown tables")
+    apart.add_argument("--plot", metavar="FILE.png", default=None,
+                       help="also draw the signature map: every effect's change at each "
+                            "level in units of the diagnosis' noise")
     apart.add_argument("--json", action="store_true", help="print one JSON object")
     apart.set_defaults(func=cmd_separability)
 
@@ -247,6 +250,8 @@ def cmd_separability(args):
 
     if args.replicates < 1:
         raise InputError("--replicates", args.replicates, "at least 1 lab specimen per test")
+    if args.plot is not None and Path(args.plot).suffix != ".png":
+        raise InputError("--plot", args.plot, "a .png file name")
     if not Path(args.folder).is_dir():
         raise InputError("DIR", args.folder, "a folder of signature files (*.nc)")
     signatures = read_signatures(args.folder)
@@ -266,6 +271,12 @@ def cmd_separability(args):
         noise.update(diagnostic_noise(base, names, args.replicates, artefacts))
     pairs = separability(physical, noise)
     unmoved = [n for n in unmoved_features(physical) if n not in TARGET_FEATURES]
+    if args.plot:
+        from bpmpipe.gap.plots import plot_signature_map
+        from bpmpipe.gap.where import independent_names
+
+        shown = [n for n in independent_names(list(noise)) if n not in TARGET_FEATURES]
+        plot_signature_map(signatures, noise, shown, args.plot)
     if args.json:
         print_json({"folder": str(args.folder), "replicates": args.replicates,
                     "detection_norm": DETECTION_NORM, "unmoved": unmoved, "pairs": pairs})

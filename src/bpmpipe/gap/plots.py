@@ -1,6 +1,7 @@
 """The figures of the gap diagnosis: the gap map (features by curve stage, coloured by the
-standardized discrepancy, significant ones marked) and the lab-vs-model overlays
-(normalised curves and tangent-modulus profiles); PNG, written atomically."""
+standardized discrepancy, significant ones marked), the lab-vs-model overlays
+(normalised curves and tangent-modulus profiles) and the signature map (every effect's
+change in units of the diagnosis' noise); PNG, written atomically."""
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -50,6 +51,47 @@ def plot_gap_map(gap_map, path):
                                                for c in gap_map.cannot_conclude)
         fig.text(0.01, 0.005, text, fontsize=6, wrap=True, va="bottom")
     fig.tight_layout(rect=(0, 0.04 if gap_map.cannot_conclude else 0, 1, 1))
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    return path
+
+
+def plot_signature_map(signatures, noise, features, path):
+    """Heat map of every signature's change at each of its levels (columns) over
+    ``features`` (rows), in units of the diagnosis' noise (``noise``: feature -> sd of
+    a lab-minus-model difference), so that a cell beyond about 2 is a change a lab
+    would see; blank where a signature does not determine the feature.
+
+    Parameters
+    ----------
+    signatures : list of Signature
+    noise : dict
+    features : sequence of str
+    path : str or Path
+
+    Returns
+    -------
+    path
+    """
+    columns = [(s, k) for s in signatures for k in range(len(s.levels))]
+    grid = np.full((len(features), len(columns)), np.nan)
+    for j, (sig, k) in enumerate(columns):
+        for i, name in enumerate(features):
+            if name in sig.features and noise.get(name, 0.0) > 0:
+                grid[i, j] = sig.change[k, sig.features.index(name)] / noise[name]
+    fig = Figure(figsize=(1.6 + 0.55 * len(columns), 1.4 + 0.22 * len(features)), dpi=120)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    image = ax.imshow(np.clip(grid, -Z_SATURATION, Z_SATURATION), cmap="RdBu_r",
+                      vmin=-Z_SATURATION, vmax=Z_SATURATION, aspect="auto")
+    ax.set_xticks(range(len(columns)),
+                  [f"{s.effect} {s.levels[k]:g}" for s, k in columns], rotation=60,
+                  ha="right", fontsize=7)
+    ax.set_yticks(range(len(features)), list(features), fontsize=6)
+    ax.set_title("signatures: change / diagnosis noise (saturates at "
+                 f"+-{Z_SATURATION:g})", fontsize=8)
+    fig.colorbar(image, ax=ax, label="change in units of the noise")
+    fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
     return path
