@@ -52,7 +52,8 @@ rule signature_level:
     params:
         campaign=lambda wildcards, input: str(Path(input.optimum).parent),
         options=SIGNATURE_OPTIONS,
-        cache=SIGNATURE_DIR,
+        # the runs cache of the signatures folder, where base.json is
+        cache=lambda wildcards, input: str(Path(input.base).parent),
     resources:
         tasks=1,
     log:
