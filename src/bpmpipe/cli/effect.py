@@ -243,9 +243,8 @@ def unmoved_features(signatures):
 
 def cmd_separability(args):
     from bpmpipe.effects.registry import PHYSICAL
-    from bpmpipe.gap.benchmark import diagnostic_noise
     from bpmpipe.gap.diagnose import TARGET_FEATURES, read_signatures
-    from bpmpipe.gap.separability import separability
+    from bpmpipe.gap.separability import separability, signature_noise
     from bpmpipe.gap.thresholds import DETECTION_NORM
 
     if args.replicates < 1:
@@ -263,12 +262,8 @@ def cmd_separability(args):
     if without:
         raise InputError("DIR", args.folder, "signature files with their per-seed values "
                          f"(those of {', '.join(without)} have none: written by hand?)")
-    artefacts = [s for s in signatures if s.kind != PHYSICAL]
-    noise = {}
-    for signature in physical:
-        names = [n for n in signature.features if n not in noise]
-        base = signature.attrs["values"][0][:, [signature.features.index(n) for n in names]]
-        noise.update(diagnostic_noise(base, names, args.replicates, artefacts))
+    noise = signature_noise(physical, [s for s in signatures if s.kind != PHYSICAL],
+                            args.replicates)
     pairs = separability(physical, noise)
     unmoved = [n for n in unmoved_features(physical) if n not in TARGET_FEATURES]
     if args.plot:

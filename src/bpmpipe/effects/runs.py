@@ -257,11 +257,13 @@ class RunStore:
         from concurrent.futures import ProcessPoolExecutor
         from multiprocessing import get_context
 
+        if self.workers < 2:
+            return
         by_seed = {}
         for test, params in jobs:
             if not self.run_path(test, params).exists():
                 by_seed.setdefault(params["specimen.seed"], []).append((test, params))
-        if self.workers < 2 or len(by_seed) < 2:
+        if len(by_seed) < 2:
             return
         # spawn, not fork: the parent may hold BLAS or numba threads a fork would copy
         # mid-flight

@@ -327,18 +327,6 @@ def _test_of_label(label):
     return VirtualTest(label)
 
 
-def _family(model):
-    """The campaign's solution family (natural factor values), one dict per row."""
-    import pandas as pd
-
-    path = Path(model.layout.family)
-    if not path.exists():
-        return []
-    frame = pd.read_csv(path)
-    factors = [c for c in frame.columns if c in model.pick]
-    return [{c: float(row[c]) for c in factors} for _, row in frame.iterrows()]
-
-
 def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=False,
          progress=None, **sizes):
     """Run the base model on the diagnosis' fresh seeds, compute every physical effect's
@@ -348,6 +336,7 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
     from bpmpipe.data.provenance import provenance
     from bpmpipe.effects.runs import feature_names, measure_setting
     from bpmpipe.gap.diagnose import SEED_OFFSET, TARGET_FEATURES
+    from bpmpipe.gap.repick import read_family
 
     start = time.perf_counter()
     sizes = {**DEFAULT_SIZES, **{k: v for k, v in sizes.items() if v is not None}}
@@ -372,7 +361,7 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
                             [n for n in names if n not in TARGET_FEATURES])
     thresholds = {name: detection_threshold(sig, noise, features)
                   for name, sig in physical.items()}
-    family = _family(model)
+    family = read_family(model.layout)[2]
     cases = draw_cases(seed, thresholds, physical, len(family), **sizes)
     resolution = model.params["specimen.resolution"] if own_resolution else None
     public = {"seed": seed, "cases": [c.ident for c in cases], "sizes": sizes,

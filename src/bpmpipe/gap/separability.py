@@ -84,6 +84,22 @@ def mimic(target, level, imitator, noise, features):
     return {"eta": best[1], "miss": best[0]}
 
 
+def signature_noise(physical, artefacts, replicates):
+    """Feature -> the diagnosis' sd of a lab-minus-model difference, from the base runs
+    each physical signature holds (their per-seed values at η = 0: the signatures share
+    the base model and seeds, so the first that holds a feature gives it), with
+    ``replicates`` lab specimens per test and the ``artefacts``' model-form term
+    (:func:`bpmpipe.gap.benchmark.diagnostic_noise`)."""
+    from bpmpipe.gap.benchmark import diagnostic_noise
+
+    noise = {}
+    for signature in physical:
+        names = [n for n in signature.features if n not in noise]
+        base = signature.attrs["values"][0][:, [signature.features.index(n) for n in names]]
+        noise.update(diagnostic_noise(base, names, replicates, artefacts))
+    return noise
+
+
 def separability(signatures, noise):
     """Per pair of physical effects, whether each set of tests tells them apart.
 

@@ -112,22 +112,18 @@ def _compression_specimen(ident, test, ds, geometry, rng, raw, folder):
                                  geometry["height"], MachineSpec(seed=int(rng.integers(2**31))))
         path = folder / f"{ident}.raw.csv"
         write_machine_record(path, record)
-        columns = {"specimen_id": ident, "test": test.kind,
-                   "time": {"column": "time_s", "unit": "s"},
-                   "load": {"column": "load_kN", "unit": "kN"},
-                   "displacement": {"column": "stroke_mm", "unit": "mm"},
-                   "circumference": {"column": "chain_mm", "unit": "mm"},
-                   "diameter": geometry["diameter"], "length": geometry["height"],
-                   "machine_compliance": MachineSpec().compliance,
-                   "rate": MachineSpec().rate, "confining": confining}
-        try:
-            specimen = import_machine_curve(path, **columns)
-        except InputError:
-            # the columns are the ones written here, so a plausibility check refusing
-            # the record (a load falling by more than 20 % before its peak, say) meets a
-            # strange curve of the model, not a wrong column: the case in which an
-            # engineer confirms the import with --force
-            specimen = import_machine_curve(path, **columns, force=True)
+        # force: the columns are the ones written here, so a plausibility check
+        # refusing the record (a load falling by more than 20 % before its peak, say)
+        # meets a strange curve of the model, not a wrong column, the case in which an
+        # engineer confirms the import with --force
+        specimen = import_machine_curve(
+            path, specimen_id=ident, test=test.kind, time={"column": "time_s", "unit": "s"},
+            load={"column": "load_kN", "unit": "kN"},
+            displacement={"column": "stroke_mm", "unit": "mm"},
+            circumference={"column": "chain_mm", "unit": "mm"},
+            diameter=geometry["diameter"], length=geometry["height"],
+            machine_compliance=MachineSpec().compliance, rate=MachineSpec().rate,
+            confining=confining, force=True)
         if confining:
             specimen.curve.columns["axial_stress"] = \
                 specimen.curve.columns["axial_stress"] + confining
