@@ -27,10 +27,10 @@ def write_campaign(folder, tolerance=None):
     return folder
 
 
-def hand_signature(effect, kind, scale, tests="ucs"):
+def hand_signature(effect, kind, scale, tests="ucs", levels=(0.5, 1.0)):
     """A signature over the features of ``tests``: every feature moves by ``scale`` of a
-    typical size at the largest level 1 (half at 0.5), with a small diagonal
-    uncertainty (the diagnosis needs only its form)."""
+    typical size at the largest of its two ``levels`` (half at the first), with a small
+    diagonal uncertainty (the diagnosis needs only its form)."""
     import numpy as np
 
     from bpmpipe.effects.runs import feature_names, parse_tests
@@ -41,5 +41,5 @@ def hand_signature(effect, kind, scale, tests="ucs"):
                      for n in names])
     change = np.stack([scale * size, 2 * scale * size])
     cov = np.stack([np.diag((0.1 * scale * size) ** 2), np.diag((0.2 * scale * size) ** 2)])
-    return Signature(effect, kind, tuple(names), [0.5, 1.0], change, cov,
+    return Signature(effect, kind, tuple(names), list(levels), change, cov,
                      np.zeros(len(names)), 3)

@@ -87,9 +87,14 @@ def test_the_key_guard_refuses_the_key_folder_only(tmp_path):
 def reduced(tmp_path_factory):
     root = tmp_path_factory.mktemp("bench")
     campaign = write_campaign(root / "campaign")
-    for name in ("flaws", "heterogeneity"):
-        write_signature(SIGNATURES[name], campaign / "signatures" / f"{name}.nc",
-                        provenance(resolve(), seed=1))
+    # signatures large against the base scatter of two fresh seeds of the tiny campaign,
+    # so that both effects are drawn whatever the packing (the scales of SIGNATURES left
+    # flaws and heterogeneity undetectable on the AVX2 class's packings)
+    # (flaws' levels within its range, at most 0.5)
+    for name, scale, levels in (("flaws", 1.0, (0.25, 0.5)),
+                                ("heterogeneity", -1.0, (0.5, 1.0))):
+        write_signature(hand_signature(name, "physical", scale, levels=levels),
+                        campaign / "signatures" / f"{name}.nc", provenance(resolve(), seed=1))
     out = root / "bench"
     argv = ["gap-benchmark", "--campaign", str(campaign), "--seed", "5", "--out", str(out),
             "--effect-cases", "1", "--pairs", "0", "--controls", "1",

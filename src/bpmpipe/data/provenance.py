@@ -1,5 +1,5 @@
-"""Provenance recorded with every run: versions, git commit, host, config hash, and the
-SLURM job it ran in (if any)."""
+"""Provenance recorded with every run: versions, git commit, host, the machine's SIMD
+class, config hash, and the SLURM job it ran in (if any)."""
 
 import hashlib
 import json
@@ -20,6 +20,22 @@ def config_hash(params: dict) -> str:
     """SHA-256 (first 16 hex digits) of a parameter mapping in canonical JSON form."""
     text = json.dumps(params, sort_keys=True, default=str, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def simd_class() -> str:
+    """The machine class whose runs are bit-identical: ``<machine>-<level>``.
+
+    numpy runs its float64 ``sin``/``cos`` (and other transcendental loops) with Intel's
+    SVML where it finds AVX-512 (``AVX512_SKX``) and with the C library elsewhere, and
+    OpenBLAS picks its kernels by the same CPU generation; their last bits differ, and a
+    DEM grows a last-bit difference into another packing.  So the level is ``avx512``,
+    ``avx2`` or ``baseline`` as numpy dispatches on this machine (docs/design.md §10).
+    """
+    from numpy._core._multiarray_umath import __cpu_features__ as features
+
+    level = ("avx512" if features.get("AVX512_SKX") else
+             "avx2" if features.get("AVX2") else "baseline")
+    return f"{platform.machine()}-{level}"
 
 
 def git_commit() -> str:
@@ -63,6 +79,7 @@ def provenance(params: dict, *, seed: int, ranks: int = 1) -> dict[str, object]:
         "seed": int(seed),
         "ranks": int(ranks),
         "host": socket.gethostname(),
+        "simd_class": simd_class(),
         "python": platform.python_version(),
         "numpy_version": np.__version__,
         "numba_version": numba.__version__,
