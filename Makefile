@@ -68,8 +68,12 @@ run-ucs: setup
 figures: setup
 	$(BIN)/python -m bpmpipe.figures
 
+# one pytest worker per core (pytest-xdist); a module's tests stay on one worker, so its
+# module fixtures (specimens, campaigns) are made once.  TEST_WORKERS=0 runs them in one
+# process
+TEST_WORKERS ?= auto
 test: setup
-	$(BIN)/python -m pytest -m "not slow and not slurm"
+	$(BIN)/python -m pytest -m "not slow and not slurm" -n $(TEST_WORKERS) --dist loadscope
 
 test-slow: setup
 	$(BIN)/python -m pytest -m slow
