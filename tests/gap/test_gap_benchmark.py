@@ -142,6 +142,24 @@ def test_a_finished_benchmark_resumes_without_a_run(reduced, capsys):
     assert again["confusion"] == json.loads((out / "benchmark.json").read_text())["confusion"]
 
 
+def test_a_plan_made_again_keeps_the_benchmark_start(reduced):
+    """Snakemake re-plans a finished benchmark when a rule's code or parameters change:
+    the same cases keep the first plan's start, so ``wall_s`` still spans every case."""
+    from bpmpipe.gap.diagnose import read_signatures
+
+    root, out, argv = reduced
+    assert main(argv) == 0  # finished (or resumed, when this test runs alone)
+    first = json.loads((out / "plan.json").read_text())
+    wall = benchmark.score_benchmark(out)["wall_s"]
+    again = benchmark.plan(benchmark_model(root), read_signatures(root / "campaign" /
+                                                                  "signatures"),
+                           out, seed=5, replicates=2, seeds=2, effect_cases=1, pairs=0,
+                           controls=1, out_of_library=1)
+    assert again["cases"] == first["cases"]
+    assert again["started_utc"] == first["started_utc"]
+    assert benchmark.score_benchmark(out)["wall_s"] == wall > 0
+
+
 def test_the_diagnosis_cannot_read_the_key(reduced, monkeypatch):
     root, out, argv = reduced
     import bpmpipe.gap.diagnose as diagnose_module

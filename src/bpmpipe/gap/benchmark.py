@@ -42,6 +42,7 @@ import sys
 import time
 import warnings
 from dataclasses import asdict, dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -339,6 +340,7 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
     from bpmpipe.gap.repick import read_family
 
     start = time.perf_counter()
+    started = time.time()
     sizes = {**DEFAULT_SIZES, **{k: v for k, v in sizes.items() if v is not None}}
     for name, count in sizes.items():
         if count < 0:
@@ -364,6 +366,8 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
     family = read_family(model.layout)[2]
     cases = draw_cases(seed, thresholds, physical, len(family), **sizes)
     resolution = model.params["specimen.resolution"] if own_resolution else None
+    key = {"seed": seed, "resolution": resolution, "family": family,
+           "cases": [asdict(c) for c in cases]}
     public = {"seed": seed, "cases": [c.ident for c in cases], "sizes": sizes,
               "replicates": replicates, "seeds": seeds, "tests": [t.label for t in tests],
               "own_resolution": own_resolution, "detection_norm": DETECTION_NORM,
@@ -371,19 +375,42 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
               "not_drawn": sorted(e for e, t in thresholds.items() if t is None),
               "campaign": str(model.layout.root),
               "plan_wall_s": time.perf_counter() - start,
+              "started_utc": _first_start(layout, plain(key), started),
               "provenance": provenance(model.params, seed=seed)}
-    key = {"seed": seed, "resolution": resolution, "family": family,
-           "cases": [asdict(c) for c in cases]}
     layout.key.mkdir(parents=True, exist_ok=True)
     write_text_atomic(layout.cases, json.dumps(plain(key), indent=1) + "\n")
     write_text_atomic(layout.plan, json.dumps(plain(public), indent=1) + "\n")
     return public
 
 
+def _first_start(layout, key, started):
+    """When the benchmark began (UTC, to the second): a plan made again with the same
+    answer key (Snakemake re-plans when a rule's code or parameters change; the cases and
+    their cached runs stay) keeps the first plan's start, so ``wall_s`` spans the whole
+    benchmark, not the time since the last re-plan."""
+    if layout.plan.exists() and layout.cases.exists():
+        earlier = json.loads(layout.plan.read_text()).get("started_utc")
+        if earlier and json.loads(layout.cases.read_text()) == key:
+            return earlier
+    return _utc(started)
+
+
+def _utc(seconds):
+    return datetime.fromtimestamp(seconds, UTC).isoformat(timespec="seconds")
+
+
 def _read_json(path, role):
     if not Path(path).exists():
         raise FileInputError(role, str(path), "missing: run the benchmark's plan first")
     return json.loads(Path(path).read_text())
+
+
+def _started(public, layout):
+    """The benchmark's start as a POSIX time (plans written before ``started_utc`` was
+    recorded: the plan file's time less its own wall time)."""
+    if "started_utc" in public:
+        return datetime.fromisoformat(public["started_utc"]).timestamp()
+    return layout.plan.stat().st_mtime - public["plan_wall_s"]
 
 
 def _case_of(entry):
@@ -476,7 +503,8 @@ def score_benchmark(out):
     public = _read_json(layout.plan, "plan.json")
     key = _read_json(layout.cases, "key/cases.json")
     scored, missing, shrinks = [], [], []
-    serial_s, last_end = public["plan_wall_s"], layout.plan.stat().st_mtime
+    start = _started(public, layout)
+    serial_s, last_end = public["plan_wall_s"], start + public["plan_wall_s"]
     for entry in key["cases"]:
         case = _case_of(entry)
         if not layout.gap(case.ident).exists():
@@ -517,9 +545,9 @@ def score_benchmark(out):
         "above_runner_up": _beats([(s[0], s[2]) for s in shrinks]),
         "above_runner_up_all": _beats([(s[1], s[3]) for s in shrinks]),
         "missing": missing,
-        # from the plan's start to the last case's end (pauses of a resumed benchmark
-        # included), and the sum of the plan's and every case's own wall time
-        "wall_s": last_end - (layout.plan.stat().st_mtime - public["plan_wall_s"]),
+        # from the first plan's start to the last case's end (pauses of a resumed
+        # benchmark included), and the sum of the plan's and every case's own wall time
+        "wall_s": last_end - start,
         "serial_wall_s": serial_s})
     from bpmpipe.gap.confusion import plot_confusion
 
