@@ -5,6 +5,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from pathlib import Path
 
 import pytest
 
@@ -98,7 +99,14 @@ def test_interrupted_run_records_nothing(tmp_path):
     """)
     process = subprocess.Popen([sys.executable, "-c", wrapper], stderr=subprocess.PIPE,
                                text=True)
-    time.sleep(2.0)
+    # signal once the wrapper has started its test (its handlers are installed right after
+    # the child starts): a fixed sleep raced with a slow import on a loaded machine
+    children = Path(f"/proc/{process.pid}/task/{process.pid}/children")
+    deadline = time.monotonic() + 120
+    while not children.read_text().strip():
+        assert process.poll() is None and time.monotonic() < deadline
+        time.sleep(0.05)
+    time.sleep(0.5)
     process.send_signal(signal.SIGTERM)
     _, stderr = process.communicate(timeout=30)
     assert process.returncode == 128 + signal.SIGTERM
