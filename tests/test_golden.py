@@ -15,10 +15,12 @@ values in the same commit and say why in its message.
 Floats are compared to 1e-12 relative, integers exactly.  The whole file runs in about
 10 s with a warm numba cache.
 
-The values are pinned per SIMD class of the machine (:data:`PLATFORM`), measured on
-2026-12-22 with the same code on both: numpy evaluates ``np.cos``/``np.sin`` of float64
-with Intel's SVML on AVX-512 machines and with the C library elsewhere, and OpenBLAS
-(under ARPACK's stability-limit solve) picks its kernels by CPU.  Last bits grow, in a
+The values are pinned per SIMD class of the machine (:data:`PLATFORM`): the AVX2 ones
+measured on 2026-12-22, the AVX-512 ones those pinned before on the earlier sessions'
+machines (taken to be that class; the code is the same).  numpy evaluates float64
+``np.cos``/``np.sin`` with Intel's SVML on AVX-512 machines and with the C library
+elsewhere, and OpenBLAS (under ARPACK's stability-limit solve) picks its kernels by
+CPU.  Last bits grow, in a
 DEM, into another packing (346 instead of 348 balls): forcing other OpenBLAS kernels and
 numpy's baseline SIMD on one machine moved the time step by 4e-11 relative and this UCS
 by 0.26 %.  On one machine every run is bit-identical.  docs/design.md §10 says what

@@ -89,8 +89,8 @@ def reduced(tmp_path_factory):
     campaign = write_campaign(root / "campaign")
     # signatures large against the base scatter of two fresh seeds of the tiny campaign,
     # so that both effects are drawn whatever the packing (the scales of SIGNATURES left
-    # flaws and heterogeneity undetectable on the AVX2 class's packings)
-    # (flaws' levels within its range, at most 0.5)
+    # flaws and heterogeneity undetectable on the AVX2 class's packings); flaws' levels
+    # within its range (at most 0.5)
     for name, scale, levels in (("flaws", 1.0, (0.25, 0.5)),
                                 ("heterogeneity", -1.0, (0.5, 1.0))):
         write_signature(hand_signature(name, "physical", scale, levels=levels),

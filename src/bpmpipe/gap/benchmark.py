@@ -392,11 +392,7 @@ def _first_start(layout, key, started):
         earlier = json.loads(layout.plan.read_text()).get("started_utc")
         if earlier and json.loads(layout.cases.read_text()) == key:
             return earlier
-    return _utc(started)
-
-
-def _utc(seconds):
-    return datetime.fromtimestamp(seconds, UTC).isoformat(timespec="seconds")
+    return datetime.fromtimestamp(started, UTC).isoformat(timespec="seconds")
 
 
 def _read_json(path, role):
