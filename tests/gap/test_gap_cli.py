@@ -6,9 +6,11 @@ family's extremes."""
 
 import json
 import shutil
+from pathlib import Path
 
 import pandas as pd
 import pytest
+import yaml
 
 from bpmpipe.cli.main import main
 from bpmpipe.data.provenance import provenance
@@ -199,3 +201,35 @@ def test_bad_gap_input(made, tmp_path, capsys):
                  "--out", str(tmp_path / "g")]) == 2
     assert "--lab" in capsys.readouterr().err
     assert not (tmp_path / "g").exists()
+
+
+def test_a_case_that_fails_part_way_leaves_no_raw_records(made, tmp_path, monkeypatch):
+    from bpmpipe.errors import SimulationError
+    from bpmpipe.gap import synth
+
+    _, campaign, _, key = made
+    real, calls = synth.import_machine_curve, []
+
+    def second_fails(*args, **kwargs):
+        calls.append(args[0])
+        if len(calls) == 2:
+            raise SimulationError("an import that fails on the second specimen")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(synth, "import_machine_curve", second_fails)
+    data = tmp_path / "case" / "lab.yaml"
+    # the key's run cache is the made data's: its UCS runs are read, not simulated
+    argv = ["synth-lab", "--campaign", str(campaign), "--effect", "heterogeneity",
+            "--level", "0.5", "--tests", "ucs", "--replicates", "3", "--seed", "4",
+            "--raw", "--out", str(data), "--key", str(tmp_path / "key.json"), "--quiet"]
+    shutil.copytree(f"{key}.runs", tmp_path / "key.json.runs")
+    assert main(argv) != 0 and len(calls) == 2
+    assert list((tmp_path / "case").iterdir()) == []  # no raw/, no staging, no data
+    monkeypatch.setattr(synth, "import_machine_curve", real)
+    assert main(argv) == 0
+    imported = yaml.safe_load(data.read_text())["specimens"]
+    raws = [Path(s["curve"]["import"]["raw"]) for s in imported]
+    assert len(raws) == 3 and all(p.parent == data.parent / "raw" and p.exists()
+                                  for p in raws)
+    assert sorted(p.name for p in (tmp_path / "case").iterdir()) == \
+        sorted(["raw", "lab.yaml", *(s["curve"]["file"] for s in imported)])

@@ -21,6 +21,8 @@ have (:data:`OUT_OF_LIBRARY`), for which the honest diagnosis is ``unexplained``
 """
 
 import json
+import os
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -145,6 +147,32 @@ def _bts_specimen(ident, ds, geometry, rng):
     return LabSpecimen(ident, "bts", geometry=dict(geometry), curve=Curve(columns))
 
 
+def _specimens(store, params, seeds, tests, seed, raw, folder):
+    """The lab specimens of the runs at ``params`` on ``seeds`` (a failed run is a
+    specimen the lab lost), with noise drawn from ``seed``; raw records go to ``folder``."""
+    rng = np.random.default_rng([SEED_BASE, seed])
+    if raw:
+        folder.mkdir()
+    specimens = []
+    for test in tests:
+        for k, packing in enumerate(seeds, start=1):
+            run_params = {**params, "specimen.seed": packing}
+            ds = read_run(store.run_path(test, run_params))
+            if ds.attrs.get("status", "done") != "done":
+                continue  # a failed run: the lab lost that specimen
+            attrs = store.specimen(resolve(test.settings().items(),
+                                           base=run_params)).attrs
+            ident = f"{test.label}-{k:02d}"
+            if test.kind == "bts":
+                geometry = {"diameter": attrs["diameter"], "thickness": attrs["height"]}
+                specimens.append(_bts_specimen(ident, ds, geometry, rng))
+            else:
+                geometry = {"diameter": attrs["diameter"], "height": attrs["height"]}
+                specimens.append(_compression_specimen(
+                    ident, test, ds, geometry, rng, raw, folder))
+    return specimens
+
+
 def synth_lab(model, setting, tests, *, replicates, seed, out, key, resolution=None,
               raw=False, progress=None):
     """Write pseudo-lab data of ``model`` (a :class:`~bpmpipe.effects.measure.
@@ -189,28 +217,21 @@ def synth_lab(model, setting, tests, *, replicates, seed, out, key, resolution=N
     made = measure_setting(store, params, entries, seeds, tests, wanted=base.targets,
                            tolerances=model.tolerances) if entries else \
         measure_setting(store, params, (), seeds, tests)
-    rng = np.random.default_rng([SEED_BASE, seed])
-    specimens = []
     out.parent.mkdir(parents=True, exist_ok=True)
-    raw_folder = out.parent / "raw"
-    if raw:
-        raw_folder.mkdir(exist_ok=True)
-    for test in tests:
-        for k, packing in enumerate(seeds, start=1):
-            run_params = {**made.params, "specimen.seed": packing}
-            ds = read_run(store.run_path(test, run_params))
-            if ds.attrs.get("status", "done") != "done":
-                continue  # a failed run: the lab lost that specimen
-            attrs = store.specimen(resolve(test.settings().items(),
-                                           base=run_params)).attrs
-            ident = f"{test.label}-{k:02d}"
-            if test.kind == "bts":
-                geometry = {"diameter": attrs["diameter"], "thickness": attrs["height"]}
-                specimens.append(_bts_specimen(ident, ds, geometry, rng))
-            else:
-                geometry = {"diameter": attrs["diameter"], "height": attrs["height"]}
-                specimens.append(_compression_specimen(
-                    ident, test, ds, geometry, rng, raw, raw_folder))
+    # raw records go to a staging folder that becomes ``raw/`` only once every specimen
+    # is made: a case that fails part-way leaves no records behind
+    staging = out.parent / f".raw.{os.getpid()}.partial"
+    try:
+        specimens = _specimens(store, made.params, seeds, tests, seed, raw, staging)
+        if raw:
+            shutil.rmtree(out.parent / "raw", ignore_errors=True)
+            staging.rename(out.parent / "raw")
+            for specimen in specimens:  # the import record names the file where it lies
+                info = specimen.curve.info
+                if "raw" in info:
+                    info["raw"] = str(out.parent / "raw" / Path(info["raw"]).name)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
     data = LabData(rock=f"pseudo-lab rock {seed}", specimens=specimens,
                    source="bpmpipe synth-lab", notes="")
     answer = {"mechanisms": [{"name": e.name, "in_library": e.name in EFFECTS, "eta": eta}
