@@ -186,3 +186,54 @@ def test_a_setting_too_weak_to_read_as_is_is_probed_stronger_then_re_tuned(tiny_
     with pytest.raises(SimulationError, match="with strengths x 2, 4, 8, 16"):
         measure_setting(hopeless, model.params, (("heterogeneity", 0.2),), [1, 2],
                         [VirtualTest("ucs")], wanted=wanted, tolerances=model.tolerances)
+
+
+class SeededStandIn:
+    """A stand-in run store whose UCS is the tensile strength times a per-seed packing
+    factor, weakened by ``1 - cv`` under heterogeneity; E is the bond modulus.  Paired
+    ratios are then exact, means over different seeds are not.  Like a run store, it
+    simulates a run once and lists it in ``runs``."""
+
+    PACKING = {1: 1.0, 2: 1.1, 3: 0.7, 4: 1.3}
+
+    def __init__(self):
+        self.runs = []
+
+    def say(self, text):
+        pass
+
+    def prefetch(self, jobs):
+        pass
+
+    def run(self, test, params):
+        seed, cv = params["specimen.seed"], params["effect.heterogeneity.cv"]
+        strength = params["bond.tensile_strength"]
+        if (seed, cv, strength) not in self.runs:
+            self.runs.append((seed, cv, strength))
+        return {"ucs_pa": strength * self.PACKING[seed] * (1 - cv),
+                "young_pa": params["bond.effective_modulus"]}
+
+
+def test_the_as_is_round_runs_on_the_probe_seeds_against_the_base_on_the_same_seeds(
+        tiny_campaign):
+    from bpmpipe.effects.runs import measure_setting
+
+    model = CalibratedModel.from_campaign(tiny_campaign)
+    seeds, ucs = [1, 2, 3, 4], [VirtualTest("ucs")]
+    store = SeededStandIn()
+    base = measure_setting(store, model.params, (), seeds, ucs)
+    assert [run[0] for run in store.runs] == seeds  # the base always runs on every seed
+    result = measure_setting(store, model.params, (("heterogeneity", 0.2),), seeds, ucs,
+                             wanted=base.targets, tolerances=model.tolerances,
+                             probe_seeds=2)
+    strength = model.params["bond.tensile_strength"]
+    # as is on seeds 1-2 only (the base's runs on them are read from the store), then
+    # round 1 on all 4
+    assert [(s, cv) for s, cv, _ in store.runs[4:]] == [(1, 0.2), (2, 0.2), (1, 0.2),
+                                                       (2, 0.2), (3, 0.2), (4, 0.2)]
+    # the paired ratio restores the base exactly, although seeds 1-2 are stronger than
+    # the mean of all four (1.05 against 1.025): a ratio of unpaired means would not
+    assert result.strength_factor == pytest.approx(1 / 0.8) and result.rounds == 1
+    assert result.target_errors["ucs"] == pytest.approx(0.0, abs=1e-12)
+    assert store.runs[-1][2] == pytest.approx(strength / 0.8)
+    assert result.values.shape == (4, len(ucs[0].features()))

@@ -132,13 +132,15 @@ def measure_signature(model, store, name, levels, seeds, tests,
         if progress:
             progress(f"signature {name}: level {eta:g} on {len(seeds)} seeds")
         results.append(measure_setting(store, model.params, ((name, eta),), seeds, tests,
-                                       wanted=base.targets, tolerances=model.tolerances))
+                                       wanted=base.targets, tolerances=model.tolerances,
+                                       probe_seeds=retune.PROBE_SEEDS))
     values = np.stack([base.values] + [r.values for r in results])
     retuned = {"strength_factor": [r.strength_factor for r in results],
                "modulus_factor": [r.modulus_factor for r in results],
                "ucs_error": [r.target_errors["ucs"] for r in results],
                "young_error": [r.target_errors["young"] for r in results],
-               "rounds": [r.rounds for r in results]}
+               "rounds": [r.rounds for r in results],
+               "probe_seeds": [min(retune.PROBE_SEEDS, len(seeds))] * len(results)}
     record = {**(attrs or {}), "retune": retuned,
               "tolerance_ucs": model.tolerances["ucs"],
               "tolerance_young": model.tolerances["young"],

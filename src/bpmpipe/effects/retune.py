@@ -40,6 +40,12 @@ EXTRA_ROUNDS = 1
 #: (so weak that it fails before a modulus can be read, e.g. most bonds flawed and the
 #: rest weak flat joints): the first that gives them starts the re-tuning
 STRENGTH_PROBES = (2.0, 4.0, 8.0, 16.0)
+#: paired seeds a signature's first ("as is") round runs on: its factors are the ratio of
+#: the base model's mean to the effect's mean on the same seeds, and packing scatter
+#: cancels in that ratio (``platen_friction`` 0.25 raised the UCS by 1.155-1.207 on five
+#: seeds), so two estimate it well; every later round, which is the one kept, runs on all
+#: the paired seeds and is checked against all of them
+PROBE_SEEDS = 2
 
 
 def scaled(params, strength_factor, modulus_factor):

@@ -403,7 +403,7 @@ def _probe_strength(store, params, seeds, name):
 
 
 def measure_setting(store, base_params, setting, seeds, tests, *, wanted=None,
-                    tolerances=None):
+                    tolerances=None, probe_seeds=None):
     """Run ``tests`` on ``seeds`` at ``setting``, re-tuned to ``wanted`` (see the module
     docstring).
 
@@ -423,6 +423,11 @@ def measure_setting(store, base_params, setting, seeds, tests, *, wanted=None,
     tolerances : dict
         Relative tolerance per target; a round beyond the first is run only when a
         target is off by more.
+    probe_seeds : int, optional
+        Run the first ("as is") round of a setting on the first ``probe_seeds`` seeds
+        only, against the base model's mean on those same seeds (the paired ratio; see
+        :data:`bpmpipe.effects.retune.PROBE_SEEDS`).  Every re-tuned round runs on all
+        ``seeds``.  Default: all of them.
 
     Returns
     -------
@@ -430,21 +435,27 @@ def measure_setting(store, base_params, setting, seeds, tests, *, wanted=None,
     """
     name = setting_name(setting)
     params = apply_setting(base_params, setting)
+    probe = list(seeds) if not setting or not probe_seeds else list(seeds)[:probe_seeds]
     start = 1.0
     try:
-        reached = _ucs_targets(store, params, seeds, f"{name} (as is)")
+        reached = _ucs_targets(store, params, probe, f"{name} (as is)")
     except SimulationError:
         if not setting:
             raise
-        start, reached = _probe_strength(store, params, seeds, name)
+        start, reached = _probe_strength(store, params, probe, name)
     result = SettingResult(np.empty((0, 0)), reached, params=params)
     if setting:
+        # the as-is round is aimed at the base model on its own seeds (paired); the
+        # base's runs are the base job's, so they are read from the store, not re-run
+        aim = wanted if len(probe) == len(seeds) else \
+            _ucs_targets(store, base_params, probe, "base (probe seeds)")
         strength, modulus = start, 1.0
         result = SettingResult(np.empty((0, 0)), reached, start, 1.0,
-                               retune.target_errors(reached, wanted), 0,
+                               retune.target_errors(reached, aim), 0,
                                retune.scaled(params, start, 1.0))
         for round_ in range(1, 2 + retune.EXTRA_ROUNDS):
-            strength, modulus = retune.next_factors(strength, modulus, reached, wanted)
+            strength, modulus = retune.next_factors(strength, modulus, reached, aim)
+            aim = wanted
             tuned = retune.scaled(params, strength, modulus)
             try:
                 reached = _ucs_targets(store, tuned, seeds, f"{name} re-tuned ({round_})")
