@@ -70,10 +70,11 @@ figures: setup
 
 # one pytest worker per core (pytest-xdist); a module's tests stay on one worker, so its
 # module fixtures (specimens, campaigns) are made once.  TEST_WORKERS=0 runs them in one
-# process
+# process.  The 25 slowest tests and set-ups are listed at the end (where the time goes)
 TEST_WORKERS ?= auto
 test: setup
-	$(BIN)/python -m pytest -m "not slow and not slurm" -n $(TEST_WORKERS) --dist loadscope
+	$(BIN)/python -m pytest -m "not slow and not slurm" -n $(TEST_WORKERS) --dist loadscope \
+	  --durations=25
 
 test-slow: setup
 	$(BIN)/python -m pytest -m slow
