@@ -70,11 +70,12 @@ figures: setup
 
 # one pytest worker per core (pytest-xdist); a module's tests stay on one worker, so its
 # module fixtures (specimens, campaigns) are made once.  TEST_WORKERS=0 runs them in one
-# process.  The 25 slowest tests and set-ups are listed at the end (where the time goes)
+# process.  Modules go out in collection order, the longest first (tests/conftest.py:
+# LONGEST_FIRST).  The 25 slowest tests and set-ups are listed at the end
 TEST_WORKERS ?= auto
 test: setup
 	$(BIN)/python -m pytest -m "not slow and not slurm" -n $(TEST_WORKERS) --dist loadscope \
-	  --durations=25
+	  --no-loadscope-reorder --durations=25
 
 test-slow: setup
 	$(BIN)/python -m pytest -m slow
