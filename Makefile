@@ -71,7 +71,7 @@ figures: setup
 # one pytest worker per core (pytest-xdist); a module's tests stay on one worker, so its
 # module fixtures (specimens, campaigns) are made once.  TEST_WORKERS=0 runs them in one
 # process.  Modules go out in collection order, the longest first (tests/conftest.py:
-# LONGEST_FIRST).  The 25 slowest tests and set-ups are listed at the end
+# FIRST).  The 25 slowest tests and set-ups are listed at the end
 TEST_WORKERS ?= auto
 test: setup
 	$(BIN)/python -m pytest -m "not slow and not slurm" -n $(TEST_WORKERS) --dist loadscope \

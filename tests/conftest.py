@@ -5,14 +5,17 @@ import pytest
 from bpmpipe import params
 from bpmpipe.specimen.genesis import make_specimen
 
-#: the modules that take longest (`make test`'s --durations), collected first and longest
-#: first.  `make test` runs pytest-xdist's loadscope with --no-loadscope-reorder, which
-#: hands out modules in collection order, so one worker starts the two CI campaigns of
-#: test_workflow (about 13 min) at once while the other shares out the rest; by default
-#: loadscope hands out the modules with most tests first, and the campaigns' module, with
-#: two, started last and ran alone at the end (longest processing time first, Graham 1969)
-LONGEST_FIRST = ("campaign/test_workflow.py", "lab/test_ucs.py", "parallel/test_mpi.py",
-                 "gap/test_gap_benchmark.py")
+#: modules collected first, in this order (the rest keep theirs).  `make test` runs
+#: pytest-xdist's loadscope with --no-loadscope-reorder, which hands modules out in
+#: collection order (its default hands out the modules with most tests first, and the two
+#: CI campaigns of test_workflow, about 13 min in a module of two tests, started last and
+#: ran alone at the end).  Longest first (Graham 1969): one worker starts test_workflow,
+#: the other test_ucs.  A worker is given the next module whenever 2 or fewer of its tests
+#: are pending, so the worker with test_workflow's two tests is given one at once, which
+#: waits behind the campaigns: a short module of more than one test, test_time_loop (AST
+#: checks), takes that place, and the long ones after it go to the other worker.
+FIRST = ("campaign/test_workflow.py", "lab/test_ucs.py", "test_time_loop.py",
+         "parallel/test_mpi.py", "gap/test_gap_benchmark.py")
 
 #: a small specimen for scaling and determinism checks (about 600 balls)
 SMALL = [("specimen.resolution", 7), ("specimen.seed", 11)]
@@ -39,10 +42,10 @@ def default_specimen(default_params):
 
 
 def pytest_collection_modifyitems(config, items):
-    """Move the modules of :data:`LONGEST_FIRST` to the front, in that order (the rest
-    keep theirs)."""
+    """Move the modules of :data:`FIRST` to the front, in that order."""
+    order = {f"tests/{name}": k for k, name in enumerate(FIRST)}
+
     def rank(item):
-        path = item.path.as_posix()
-        return next((k for k, name in enumerate(LONGEST_FIRST) if path.endswith(name)),
-                    len(LONGEST_FIRST))
+        return order.get(item.path.relative_to(config.rootpath).as_posix(), len(FIRST))
+
     items.sort(key=rank)
