@@ -3,6 +3,8 @@ machinery gives exactly zero change for an effect that changes nothing physical,
 re-tuning scaling holds on a small model, and an interrupted signature resumes without
 redoing finished runs."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -196,8 +198,10 @@ class SeededStandIn:
 
     PACKING = {1: 1.0, 2: 1.1, 3: 0.7, 4: 1.3}
 
-    def __init__(self):
+    def __init__(self, unreadable=(), ceiling=float("inf")):
         self.runs = []
+        self.unreadable = set(unreadable)  # (seed, cv) whose UCS cannot be read
+        self.ceiling = ceiling  # tensile strengths above it give no UCS
 
     def say(self, text):
         pass
@@ -210,7 +214,8 @@ class SeededStandIn:
         strength = params["bond.tensile_strength"]
         if (seed, cv, strength) not in self.runs:
             self.runs.append((seed, cv, strength))
-        return {"ucs_pa": strength * self.PACKING[seed] * (1 - cv),
+        unreadable = (seed, cv) in self.unreadable or strength > self.ceiling
+        return {"ucs_pa": math.nan if unreadable else strength * self.PACKING[seed] * (1 - cv),
                 "young_pa": params["bond.effective_modulus"]}
 
 
@@ -237,3 +242,37 @@ def test_the_as_is_round_runs_on_the_probe_seeds_against_the_base_on_the_same_se
     assert result.target_errors["ucs"] == pytest.approx(0.0, abs=1e-12)
     assert store.runs[-1][2] == pytest.approx(strength / 0.8)
     assert result.values.shape == (4, len(ucs[0].features()))
+
+
+def test_the_as_is_round_pairs_only_seeds_read_on_both_sides_and_falls_back_to_all(
+        tiny_campaign):
+    from bpmpipe.effects.runs import measure_setting
+
+    model = CalibratedModel.from_campaign(tiny_campaign)
+    seeds, ucs, cv = [1, 2, 3, 4], [VirtualTest("ucs")], (("heterogeneity", 0.2),)
+    strength = model.params["bond.tensile_strength"]
+    base = measure_setting(SeededStandIn(), model.params, (), seeds, ucs)
+
+    def tuned(store):
+        return measure_setting(store, model.params, cv, seeds, ucs, wanted=base.targets,
+                               tolerances=model.tolerances, probe_seeds=2)
+
+    # seed 2 unreadable with the effect: the ratio is seed 1's alone, still exact
+    store = SeededStandIn(unreadable={(2, 0.2)})
+    one = tuned(store)
+    assert one.probe_seeds == 2 and one.strength_factor == pytest.approx(1 / 0.8)
+    # neither probe seed reads with the effect: the as-is round runs on every seed,
+    # against the base's mean over all of them
+    store = SeededStandIn(unreadable={(1, 0.2), (2, 0.2)})
+    every = tuned(store)
+    assert every.probe_seeds == 4
+    assert sorted(s for s, c, _ in store.runs if c == 0.2 and _ == strength) == seeds
+    # seeds 3-4 read, seeds 1-2 (the stronger ones) do not: factor from the unpaired means
+    assert every.strength_factor == pytest.approx(base.targets["ucs"] / (0.8 * strength))
+    # round 1 unreadable (strengths above the ceiling): the as-is round is kept, and its
+    # targets and errors are recorded over every seed, not the probe seeds' pair
+    store = SeededStandIn(ceiling=strength)
+    kept = tuned(store)
+    assert kept.rounds == 0 and kept.strength_factor == 1.0
+    assert kept.targets["ucs"] == pytest.approx(0.8 * base.targets["ucs"])
+    assert kept.target_errors["ucs"] == pytest.approx(-0.2)

@@ -233,3 +233,17 @@ def test_a_case_that_fails_part_way_leaves_no_raw_records(made, tmp_path, monkey
                                   for p in raws)
     assert sorted(p.name for p in (tmp_path / "case").iterdir()) == \
         sorted(["raw", "lab.yaml", *(s["curve"]["file"] for s in imported)])
+    # a run again that fails after its records replaced raw/ puts the old ones back
+    (data.parent / "raw" / "old-record-marker").write_text("the records before")
+    before = {p.name: p.read_bytes() for p in (data.parent / "raw").iterdir()}
+    written = data.read_bytes()
+
+    def write_fails(*args, **kwargs):
+        raise SimulationError("a data set that cannot be written")
+
+    monkeypatch.setattr(synth, "write_labdata", write_fails)
+    assert main(argv) != 0
+    assert {p.name: p.read_bytes() for p in (data.parent / "raw").iterdir()} == before
+    assert data.read_bytes() == written
+    assert sorted(p.name for p in (tmp_path / "case").iterdir()) == \
+        sorted(["raw", "lab.yaml", *(s["curve"]["file"] for s in imported)])

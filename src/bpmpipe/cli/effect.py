@@ -382,6 +382,7 @@ def cmd_additivity(args):
     from bpmpipe.data.atomic import write_text_atomic
     from bpmpipe.data.jsonable import plain
     from bpmpipe.data.provenance import provenance
+    from bpmpipe.effects import retune
     from bpmpipe.effects.additivity import additivity
     from bpmpipe.effects.measure import measure_base
     from bpmpipe.effects.runs import feature_names, measure_setting, parse_setting
@@ -393,9 +394,11 @@ def cmd_additivity(args):
     model, seeds, tests, store = _prepare(args, ".json")
     base = measure_base(model, store, seeds, tests)
     runs = {}
+    # re-tuned as a signature's levels are, so the single effects' runs are theirs
     for key, part in (("first", setting[:1]), ("second", setting[1:]), ("joint", setting)):
         runs[key] = measure_setting(store, model.params, part, seeds, tests,
-                                    wanted=base.targets, tolerances=model.tolerances)
+                                    wanted=base.targets, tolerances=model.tolerances,
+                                    probe_seeds=retune.PROBE_SEEDS)
     features = feature_names(tests)
     independent = [f for f, keep in zip(features, independent_flags(features), strict=True)
                    if keep]

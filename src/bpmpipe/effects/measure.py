@@ -140,7 +140,7 @@ def measure_signature(model, store, name, levels, seeds, tests,
                "ucs_error": [r.target_errors["ucs"] for r in results],
                "young_error": [r.target_errors["young"] for r in results],
                "rounds": [r.rounds for r in results],
-               "probe_seeds": [min(retune.PROBE_SEEDS, len(seeds))] * len(results)}
+               "probe_seeds": [r.probe_seeds for r in results]}
     record = {**(attrs or {}), "retune": retuned,
               "tolerance_ucs": model.tolerances["ucs"],
               "tolerance_young": model.tolerances["young"],

@@ -358,6 +358,8 @@ class SettingResult:
         Re-tuning rounds run (0 for the base model).
     params : dict
         The final (re-tuned) parameters, seed aside.
+    probe_seeds : int
+        Paired seeds the first ("as is") round ran on (all of them for the base model).
     """
 
     values: np.ndarray
@@ -367,25 +369,71 @@ class SettingResult:
     target_errors: dict = field(default_factory=dict)
     rounds: int = 0
     params: dict = field(default_factory=dict)
+    probe_seeds: int = 0
 
 
-def _ucs_targets(store, params, seeds, label):
-    """Mean UCS and E over the seeds (NaN-free seeds only) of UCS runs at ``params``."""
+def _ucs_by_seed(store, params, seeds, label):
+    """UCS and E of the UCS runs at ``params``: ``{target: {seed: value}}``, the seeds
+    that determine it only."""
     ucs_test = VirtualTest("ucs")
-    found = {name: [] for name in retune.TARGETS}
+    found = {name: {} for name in retune.TARGETS}
     store.prefetch([(ucs_test, {**params, "specimen.seed": seed}) for seed in seeds])
     for seed in seeds:
         r = store.run(ucs_test, {**params, "specimen.seed": seed})
         for name, variable in retune.TARGETS.items():
             value = r.get(variable, math.nan)
             if math.isfinite(value):
-                found[name].append(value)
+                found[name][seed] = value
         store.say(f"signature: {label} seed {seed}: UCS "
                   f"{r.get('ucs_pa', math.nan) / 1e6:.2f} MPa, E "
                   f"{r.get('young_pa', math.nan) / 1e9:.2f} GPa")
+    return found
+
+
+def _ucs_targets(store, params, seeds, label):
+    """Mean UCS and E over the seeds (NaN-free seeds only) of UCS runs at ``params``."""
+    found = _ucs_by_seed(store, params, seeds, label)
     if not all(found.values()):
         raise SimulationError(f"{label}: no seed gave a UCS and E to re-tune on")
-    return {name: float(np.mean(v)) for name, v in found.items()}
+    return {name: float(np.mean(list(v.values()))) for name, v in found.items()}
+
+
+def _paired_targets(store, base_params, params, seeds, label):
+    """Mean UCS and E at ``params`` and of the base model, each target over the seeds
+    that determine it on both (a paired ratio): ``(reached, aim)``."""
+    made = _ucs_by_seed(store, params, seeds, label)
+    base = _ucs_by_seed(store, base_params, seeds, "base (probe seeds)")
+    reached, aim = {}, {}
+    for name in retune.TARGETS:
+        both = [seed for seed in seeds if seed in made[name] and seed in base[name]]
+        if not both:
+            raise SimulationError(f"{label}: no probe seed gave a {name} both with the "
+                                  f"setting and without")
+        reached[name] = float(np.mean([made[name][seed] for seed in both]))
+        aim[name] = float(np.mean([base[name][seed] for seed in both]))
+    return reached, aim
+
+
+def _as_is(store, base_params, params, seeds, probe_seeds, wanted, name):
+    """The first round of a setting: ``(strength factor, reached, aim, seeds run)``.
+
+    On the first ``probe_seeds`` seeds, paired with the base model on them; on every
+    seed, against ``wanted``, when no probe seed pairs (or no probe is asked for); with
+    stronger bonds (:func:`_probe_strength`) when no seed reads as is.
+    """
+    probe = list(seeds)[:probe_seeds] if probe_seeds else list(seeds)
+    if len(probe) < len(seeds):
+        try:
+            return (1.0, *_paired_targets(store, base_params, params, probe,
+                                          f"{name} (as is)"), probe)
+        except SimulationError:
+            store.say(f"signature: {name}: the probe seeds give no pair; as is on every "
+                      "seed")
+    try:
+        return 1.0, _ucs_targets(store, params, seeds, f"{name} (as is)"), wanted, list(seeds)
+    except SimulationError:
+        start, reached = _probe_strength(store, params, seeds, name)
+        return start, reached, wanted, list(seeds)
 
 
 def _probe_strength(store, params, seeds, name):
@@ -435,24 +483,18 @@ def measure_setting(store, base_params, setting, seeds, tests, *, wanted=None,
     """
     name = setting_name(setting)
     params = apply_setting(base_params, setting)
-    probe = list(seeds) if not setting or not probe_seeds else list(seeds)[:probe_seeds]
-    start = 1.0
-    try:
-        reached = _ucs_targets(store, params, probe, f"{name} (as is)")
-    except SimulationError:
-        if not setting:
-            raise
-        start, reached = _probe_strength(store, params, probe, name)
-    result = SettingResult(np.empty((0, 0)), reached, params=params)
-    if setting:
-        # the as-is round is aimed at the base model on its own seeds (paired); the
-        # base's runs are the base job's, so they are read from the store, not re-run
-        aim = wanted if len(probe) == len(seeds) else \
-            _ucs_targets(store, base_params, probe, "base (probe seeds)")
+    if not setting:
+        reached = _ucs_targets(store, params, seeds, f"{name} (as is)")
+        result = SettingResult(np.empty((0, 0)), reached, params=params,
+                               probe_seeds=len(seeds))
+    else:
+        # the base's runs on the probe seeds are the base job's: read, not re-run
+        start, reached, aim, probed = _as_is(store, base_params, params, seeds,
+                                             probe_seeds, wanted, name)
         strength, modulus = start, 1.0
         result = SettingResult(np.empty((0, 0)), reached, start, 1.0,
                                retune.target_errors(reached, aim), 0,
-                               retune.scaled(params, start, 1.0))
+                               retune.scaled(params, start, 1.0), len(probed))
         for round_ in range(1, 2 + retune.EXTRA_ROUNDS):
             strength, modulus = retune.next_factors(strength, modulus, reached, aim)
             aim = wanted
@@ -466,7 +508,7 @@ def measure_setting(store, base_params, setting, seeds, tests, *, wanted=None,
                 break
             errors = retune.target_errors(reached, wanted)
             result = SettingResult(np.empty((0, 0)), reached, strength, modulus, errors,
-                                   round_, tuned)
+                                   round_, tuned, len(probed))
             store.say(f"signature: {name} re-tuning round {round_}: strengths x "
                       f"{strength:.4f}, moduli x {modulus:.4f}; UCS {errors['ucs']:+.2%}, "
                       f"E {errors['young']:+.2%} from the base model")
@@ -477,6 +519,12 @@ def measure_setting(store, base_params, setting, seeds, tests, *, wanted=None,
                       f"tolerance after {result.rounds} rounds (UCS "
                       f"{result.target_errors['ucs']:+.2%}, E "
                       f"{result.target_errors['young']:+.2%}); recorded as reached")
+        if result.rounds == 0 and result.probe_seeds < len(seeds):
+            # the kept round is the as-is one, read on the probe seeds only: its targets
+            # and errors are recorded over every seed, as every other round's are
+            result.targets = _ucs_targets(store, result.params, seeds,
+                                          f"{name} (kept round, every seed)")
+            result.target_errors = retune.target_errors(result.targets, wanted)
     store.prefetch([(test, {**result.params, "specimen.seed": seed})
                     for seed in seeds for test in tests])
     rows = []

@@ -223,7 +223,8 @@ def write_signature(signature, path, provenance):
     signature : Signature
         With ``attrs`` from :func:`estimate` (``values``, ``determined``,
         ``seed_list``) and, optionally, ``retune`` (per level: ``strength_factor``,
-        ``modulus_factor``, ``ucs_error``, ``young_error``, ``rounds``).
+        ``modulus_factor``, ``ucs_error``, ``young_error``, ``rounds``, ``probe_seeds``:
+        the seeds its as-is round ran on; a file without it ran that round on every seed).
     path : str or Path
     provenance : dict
         From :func:`bpmpipe.data.provenance.provenance`, plus what the caller records

@@ -21,8 +21,8 @@ have (:data:`OUT_OF_LIBRARY`), for which the honest diagnosis is ``unexplained``
 """
 
 import json
-import os
 import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -151,8 +151,6 @@ def _specimens(store, params, seeds, tests, seed, raw, folder):
     """The lab specimens of the runs at ``params`` on ``seeds`` (a failed run is a
     specimen the lab lost), with noise drawn from ``seed``; raw records go to ``folder``."""
     rng = np.random.default_rng([SEED_BASE, seed])
-    if raw:
-        folder.mkdir()
     specimens = []
     for test in tests:
         for k, packing in enumerate(seeds, start=1):
@@ -218,33 +216,47 @@ def synth_lab(model, setting, tests, *, replicates, seed, out, key, resolution=N
                            tolerances=model.tolerances) if entries else \
         measure_setting(store, params, (), seeds, tests)
     out.parent.mkdir(parents=True, exist_ok=True)
-    # raw records go to a staging folder that becomes ``raw/`` only once every specimen
-    # is made: a case that fails part-way leaves no records behind
-    staging = out.parent / f".raw.{os.getpid()}.partial"
+    # raw records are made in a staging folder that replaces ``raw/`` only once every
+    # specimen is made; the folder it replaces is removed once the data set and its key
+    # are written, and put back if they fail: a case that fails leaves raw/ as it was
+    staging = Path(tempfile.mkdtemp(prefix=".raw.", suffix=".partial", dir=out.parent)) \
+        if raw else None
+    final, replaced, placed = out.parent / "raw", None, False
     try:
         specimens = _specimens(store, made.params, seeds, tests, seed, raw, staging)
         if raw:
-            shutil.rmtree(out.parent / "raw", ignore_errors=True)
-            staging.rename(out.parent / "raw")
+            if final.exists():
+                replaced = final.rename(staging.with_suffix(".replaced"))
+            staging.rename(final)
+            placed = True
             for specimen in specimens:  # the import record names the file where it lies
                 info = specimen.curve.info
                 if "raw" in info:
-                    info["raw"] = str(out.parent / "raw" / Path(info["raw"]).name)
+                    info["raw"] = str(final / Path(info["raw"]).name)
+        data = LabData(rock=f"pseudo-lab rock {seed}", specimens=specimens,
+                       source="bpmpipe synth-lab", notes="")
+        answer = {"mechanisms": [{"name": e.name, "in_library": e.name in EFFECTS, "eta": eta}
+                                 for e, eta in entries],
+                  "verdict": "+".join(e.name for e, _ in entries) or "none",
+                  "seeds": seeds, "resolution": resolution, "raw": raw,
+                  "tests": [t.label for t in tests],
+                  "retune": {"strength_factor": made.strength_factor,
+                             "modulus_factor": made.modulus_factor,
+                             "target_errors": made.target_errors},
+                  "data": str(out), "provenance": provenance(params, seed=seed)}
+        write_labdata(data, out)
+        write_text_atomic(key, json.dumps(plain(answer), indent=2) + "\n")
+    except BaseException:
+        if placed:
+            shutil.rmtree(final, ignore_errors=True)
+        if replaced is not None:
+            replaced.rename(final)
+            replaced = None
+        raise
     finally:
-        shutil.rmtree(staging, ignore_errors=True)
-    data = LabData(rock=f"pseudo-lab rock {seed}", specimens=specimens,
-                   source="bpmpipe synth-lab", notes="")
-    answer = {"mechanisms": [{"name": e.name, "in_library": e.name in EFFECTS, "eta": eta}
-                             for e, eta in entries],
-              "verdict": "+".join(e.name for e, _ in entries) or "none",
-              "seeds": seeds, "resolution": resolution, "raw": raw,
-              "tests": [t.label for t in tests],
-              "retune": {"strength_factor": made.strength_factor,
-                         "modulus_factor": made.modulus_factor,
-                         "target_errors": made.target_errors},
-              "data": str(out), "provenance": provenance(params, seed=seed)}
-    write_labdata(data, out)
-    write_text_atomic(key, json.dumps(plain(answer), indent=2) + "\n")
+        for folder in (staging, replaced):
+            if folder is not None:
+                shutil.rmtree(folder, ignore_errors=True)
     if progress:
         progress(f"synth-lab: {len(specimens)} specimens written to {out}")
     return answer
