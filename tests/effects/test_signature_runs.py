@@ -266,7 +266,7 @@ def test_the_as_is_round_pairs_only_seeds_read_on_both_sides_and_falls_back_to_a
     store = SeededStandIn(unreadable={(1, 0.2), (2, 0.2)})
     every = tuned(store)
     assert every.probe_seeds == 4
-    assert sorted(s for s, c, _ in store.runs if c == 0.2 and _ == strength) == seeds
+    assert sorted(s for s, c, st in store.runs if c == 0.2 and st == strength) == seeds
     # seeds 3-4 read, seeds 1-2 (the stronger ones) do not: factor from the unpaired means
     assert every.strength_factor == pytest.approx(base.targets["ucs"] / (0.8 * strength))
     # round 1 unreadable (strengths above the ceiling): the as-is round is kept, and its
