@@ -29,7 +29,6 @@ from bpmpipe.campaign.config import ConfigError, validate_config
 from bpmpipe.campaign.layout import (
     FIT_FIGURES,
     FIT_TABLES,
-    RESPONSES,
     SENSITIVITY_FIGURES,
     CampaignLayout,
 )

@@ -5,6 +5,8 @@ rise to the peak and a linear drop, so every stage after ``simulate`` can be tes
 without the DEM.
 """
 
+from pathlib import Path
+
 import numpy as np
 import yaml
 
@@ -39,6 +41,13 @@ def truth(coded):
     return ucs, young, poisson
 
 
+def bts_truth(coded):
+    """BTS [Pa] at coded settings x (rows): rises with the tensile strength and, less, with
+    the friction angle, so that with UCS and E it pins a third direction of the factors."""
+    x = np.atleast_2d(coded)
+    return 9.3e6 + 2.5e6 * x[:, 0] + 0.3e6 * x[:, 1] + 1.2e6 * x[:, 3] - 0.2e6 * x[:, 0] ** 2
+
+
 def campaign_config(default_config, **targets):
     """The default campaign, small: 2 centre runs, 2 validation seeds, own name."""
     config = default_config
@@ -49,10 +58,14 @@ def campaign_config(default_config, **targets):
     return validate_config(config, SCHEMA)
 
 
-def write_synthetic_run(path, campaign, settings, seed, rng):
-    """A run file at natural ``settings`` on packing ``seed``, responses from :func:`truth`."""
+def write_synthetic_run(path, campaign, settings, seed, rng, test="ucs"):
+    """A run file at natural ``settings`` on packing ``seed``, responses from :func:`truth`
+    (a UCS test) or :func:`bts_truth` (``test="bts"``)."""
     levels = campaign_levels(campaign)
     coded = np.array([to_coded(settings[name], *levels[name]) for name in campaign.factors])
+    if test == "bts":
+        write_synthetic_bts_run(path, campaign, settings, seed, rng, coded)
+        return
     ucs, young, poisson = (float(v[0]) * (1.0 + NOISE * rng.standard_normal())
                            for v in truth(coded))
     params = resolve(overrides=list(settings.items()) + [("specimen.seed", seed)],
@@ -75,16 +88,39 @@ def write_synthetic_run(path, campaign, settings, seed, rng):
               provenance=provenance(params, seed=seed), breaks=breaks)
 
 
+def write_synthetic_bts_run(path, campaign, settings, seed, rng, coded):
+    """A Brazilian run file: BTS from :func:`bts_truth` with noise, a linear load curve."""
+    bts = float(bts_truth(coded)[0]) * (1.0 + NOISE * rng.standard_normal())
+    params = resolve(overrides=list(settings.items()) + [("specimen.seed", seed),
+                                                         ("specimen.shape", "disc")],
+                     base=campaign.physics)
+    peak_load = bts * np.pi * 0.05 * 0.025 / 2.0
+    strain = np.linspace(0.0, 2e-3, CURVE_SAMPLES)
+    curves = {"step": np.arange(CURVE_SAMPLES), "time": 1e-6 * np.arange(CURVE_SAMPLES),
+              "diametral_strain": strain, "load": peak_load * strain / strain[-1],
+              "breaks_tension": np.zeros(CURVE_SAMPLES), "breaks_shear": np.zeros(CURVE_SAMPLES)}
+    responses = {"bts_pa": bts, "peak_load_n": peak_load, "diametral_strain_at_peak": 2e-3,
+                 "breaks_tension": 40, "breaks_shear": 2, "particles": 300, "bonds": 700,
+                 "steps": 800, "wall_s": 0.9, "timestep_s": 1e-7}
+    breaks = {"step": np.zeros(0, dtype=np.int64), "mode": np.zeros(0, dtype=np.int8),
+              "gid_a": np.zeros(0, dtype=np.int64), "gid_b": np.zeros(0, dtype=np.int64),
+              "position": np.zeros((0, 3))}
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    write_run(path, curves=curves, responses=responses, params=params,
+              provenance=provenance(params, seed=seed), breaks=breaks, test="bts")
+
+
 def campaign_levels(campaign):
     """Natural values at coded -1/+1 of each factor of a campaign's design."""
     return unit_levels_of(campaign.design_table())
 
 
-def write_synthetic_campaign(root, campaign, *, failed_run=None, seed=7):
-    """Design table, campaign record and a run file per design run in ``root``.
+def write_synthetic_campaign(root, campaign, *, failed_run=None, seed=7, failed_bts_run=None):
+    """Design table, campaign record and a run file per design run and test in ``root``.
 
     ``failed_run`` (a run id) gets a failure run file instead, as a simulation that
-    failed with exit code 3.
+    failed with exit code 3; ``failed_bts_run`` the same for its Brazilian test (with
+    ``bts`` in the campaign's tests).
     """
     layout = CampaignLayout(root)
     design = campaign.design_table()
@@ -103,4 +139,17 @@ def write_synthetic_campaign(root, campaign, *, failed_run=None, seed=7):
         else:
             write_synthetic_run(layout.run(row["run_id"]), campaign, settings,
                                 int(row["seed"]), rng)
+        if "bts" not in campaign.tests:
+            continue
+        if row["run_id"] == failed_bts_run:
+            params = resolve(overrides=list(settings.items()) +
+                             [("specimen.seed", int(row["seed"])), ("specimen.shape", "disc")],
+                             base=campaign.physics)
+            Path(layout.run(row["run_id"], "bts")).parent.mkdir(parents=True, exist_ok=True)
+            write_failed_run(layout.run(row["run_id"], "bts"), params=params,
+                             seed=int(row["seed"]), ranks=1, exit_code=3, test="bts",
+                             message="simulation failed: the disc split at the jaws")
+        else:
+            write_synthetic_run(layout.run(row["run_id"], "bts"), campaign, settings,
+                                int(row["seed"]), rng, test="bts")
     return layout

@@ -160,11 +160,56 @@ def test_snakemake_stops_before_any_job_on_a_bad_config(tmp_path, edit, message)
 
 
 def test_a_target_no_design_run_measures_is_refused_with_the_way_out(default_config):
+    default_config["targets"]["friction_angle"] = 45.0
+    (problem,) = problems_of(default_config)
+    assert problem.startswith("targets.friction_angle = 45.0: no virtual test")
+    assert "under diagnostic" in problem
+
+
+def test_a_target_of_a_test_the_design_does_not_run_names_the_test_to_add(default_config):
     default_config["targets"]["bts"] = 9.3e6
     del default_config["diagnostic"]["bts"]
     (problem,) = problems_of(default_config)
-    assert problem.startswith("targets.bts = 9300000.0: no virtual test")
-    assert "under diagnostic" in problem
+    assert problem == ("targets.bts = 9300000.0: measured by the bts test, which design.tests "
+                       "= ['ucs'] does not run; add bts to design.tests or give it under "
+                       "diagnostic:")
+    default_config["design"]["tests"] = ["ucs", "bts"]
+    campaign = validate_config(default_config, SCHEMA)
+    assert campaign.tests == ("ucs", "bts")
+    assert list(campaign.responses) == ["ucs", "young", "poisson", "bts"]
+    assert campaign.validation["tolerance"]["bts"] == 0.10
+    assert "tests" not in campaign.design_table().columns
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"design": {"tests": ["bts"]}},
+     "design.tests = ['bts']: must include ucs (every campaign runs the UCS test"),
+    ({"design": {"tests": ["ucs", "triaxial"]}},
+     "design.tests.1 = 'triaxial': one of ucs, bts"),
+    ({"fit": {"transform": {"bts": "log"}}},
+     "fit.transform.bts: for a response this campaign does not fit (design.tests = ['ucs'])"),
+    ({"validation": {"tolerance": {"bts": 0.2}}},
+     "validation.tolerance.bts: for a response this campaign does not measure"),
+])
+def test_settings_of_a_test_the_campaign_does_not_run_are_refused(default_config, change,
+                                                                  message):
+    for section, values in change.items():
+        for key, value in values.items():
+            if isinstance(value, dict):
+                default_config[section].setdefault(key, {}).update(value)
+            else:
+                default_config[section][key] = value
+    problems = problems_of(default_config)
+    assert any(problem.startswith(message) for problem in problems), problems
+
+
+def test_a_campaign_without_other_tests_keeps_its_arguments(default_config):
+    """No default of an optional test's response leaks into a UCS-only campaign (its fit
+    and validation arguments, hence its finished jobs, stay as they were)."""
+    campaign = validate_config(default_config, SCHEMA)
+    assert campaign.tests == ("ucs",)
+    assert "bts" not in campaign.fit["transform"]
+    assert "bts" not in campaign.validation["tolerance"]
 
 
 def test_a_feature_is_fitted_or_diagnostic_not_both(default_config):

@@ -67,3 +67,39 @@ def test_a_local_run_with_more_ranks_than_cores_is_refused_before_any_job(workfl
     # the same campaign dry-runs: nothing would be oversubscribed
     assert snakemake(workflow_copy, with_ranks(workflow_copy, 4), "--cores", "2",
                      "-n").returncode == 0
+
+
+def jobs_of(dry_run_output, rule):
+    """The text of every job of ``rule`` in a dry run."""
+    return [job for job in dry_run_output.split("\n\n")
+            if re.search(rf"^(?:local)?rule {rule}:", job, re.MULTILINE)]
+
+
+def test_a_brazilian_test_per_design_run_is_one_job_each_on_the_seeds_disc(workflow_copy):
+    with_bts = workflow_copy / "with_bts.yaml"
+    with_bts.write_text(yaml.safe_dump({"design": {"tests": ["ucs", "bts"]}}))
+    result = snakemake(workflow_copy, str(with_bts), "-n", "-p")
+    assert result.returncode == 0, result.stderr[-2000:]
+    output = result.stdout + result.stderr
+    design, brazilian = jobs_of(output, "simulate"), jobs_of(output, "simulate_bts")
+    assert len(brazilian) == len(design) == 29
+    discs = jobs_of(output, "disc_specimen")
+    assert len(discs) == 3 and all("--set specimen.shape=disc" in job for job in discs)
+    for job in brazilian:
+        run_id = re.search(r"runs/bts/(\w+)\.nc", job).group(1)
+        assert "simulate --test bts" in job and f"--label {run_id}-bts" in job
+        assert re.search(r"--specimen results/ci/specimens/disc_\d+\.nc", job)
+    (collect,) = jobs_of(output, "collect")
+    assert "--bts-runs results/ci/runs/bts/f01.nc" in collect
+
+
+def test_a_ucs_only_campaign_keeps_its_commands(workflow_copy):
+    """No argument of the optional test appears, so a campaign finished before campaigns
+    could run it is not rerun."""
+    result = snakemake(workflow_copy, "-n", "-p")
+    assert result.returncode == 0, result.stderr[-2000:]
+    output = result.stdout + result.stderr
+    assert not jobs_of(output, "simulate_bts") and not jobs_of(output, "disc_specimen")
+    (collect,) = jobs_of(output, "collect")
+    assert re.search(r"collect --design \S+ --runs [^\n]* --out results/ci/campaign\.nc",
+                     collect) and "bts" not in collect

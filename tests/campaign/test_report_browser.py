@@ -29,9 +29,12 @@ import yaml
 from synthetic import campaign_config, write_synthetic_campaign
 from test_stages import run_stages
 
-from bpmpipe.campaign.layout import RESPONSES
+from bpmpipe.campaign.layout import TEST_RESPONSES
 from bpmpipe.campaign.report import SECTIONS
 from conftest import DEFAULT_CONFIG
+
+#: the responses of a campaign of UCS tests only
+UCS_RESPONSES = TEST_RESPONSES["ucs"]
 
 #: the window of the check (a laptop screen)
 VIEWPORT = (1400, 900)
@@ -51,7 +54,8 @@ CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
 
 #: the sections every report of a reached, validated campaign without specimen files has
 #: (the synthetic campaign has no specimens, so no crack patterns)
-EXPECTED_SECTIONS = [name for name in SECTIONS if name != "cracks"]
+EXPECTED_SECTIONS = [name for name in SECTIONS if name != "cracks" and not (
+    name.startswith("response-") and name.removeprefix("response-") not in UCS_RESPONSES)]
 
 #: measured in the page once it has loaded, with every <details> opened
 CHECKS_JS = """
@@ -283,7 +287,7 @@ def test_report_renders_in_a_real_browser(synthetic_report, tmp_path):
                                                                        EXPECTED_SECTIONS))
     printed = problems(checks["print"], EXPECTED_SECTIONS)
     assert not printed, "printed on A4:\n" + "\n".join(printed)
-    assert checks["images"] == 1 + 6 * len(RESPONSES)
+    assert checks["images"] == 1 + 6 * len(UCS_RESPONSES)
     assert checks["sections"][0] == "answers"
     assert screenshot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

@@ -98,3 +98,31 @@ def test_lab_data_without_a_modulus_is_refused(tmp_path):
 def test_bad_scaling_named(far_rock):
     with pytest.raises(InputError, match="scaling k2"):
         rock_config(far_rock, scaling=(1.0, 0.0))
+
+
+@pytest.mark.parametrize("size", sorted(SCALING))
+def test_bts_as_a_target_adds_a_brazilian_test_to_every_design_run(far_rock, default_config,
+                                                                  size):
+    text = rock_config(far_rock, size=size, targets=["ucs", "young", "bts"])
+    campaign = merged(text, default_config)
+    assert campaign.targets == {"ucs": 3.0e7, "young": 8.0e9, "bts": 3.0e6}
+    assert campaign.target_sd == {"ucs": 3.0e6, "young": 8.0e8}  # the BTS has no sd here
+    # the BTS is no longer diagnostic, and Lac du Bonnet's does not leak in
+    assert campaign.diagnostic == {"poisson": 0.15}
+    assert campaign.tests == ("ucs", "bts")
+    assert "bts" in campaign.responses
+    if size == "ci":  # one design section: the CI settings' and the tests together
+        assert campaign.config["design"]["center_points"] == 3
+
+
+def test_init_refuses_a_target_the_lab_data_lack_or_no_test_measures(tmp_path, far_rock,
+                                                                    capsys):
+    no_bts = tmp_path / "no_bts.yaml"
+    no_bts.write_text(FAR_ROCK.split("  - id: far-bts")[0])
+    with pytest.raises(FileInputError, match="a bts result"):
+        rock_config(no_bts, targets=["ucs", "young", "bts"])
+    out = tmp_path / "far.yaml"
+    assert main(["init", "--lab", str(far_rock), "--out", str(out),
+                 "--targets", "ucs,young,friction_angle"]) == 2
+    assert "targets = 'friction_angle'" in capsys.readouterr().err
+    assert not out.exists()

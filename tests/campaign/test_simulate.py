@@ -10,8 +10,9 @@ from pathlib import Path
 import pytest
 
 from bpmpipe.campaign.layout import failure_record
-from bpmpipe.campaign.simulate import read_error, run_test, set_arguments, ucs_command
+from bpmpipe.campaign.simulate import read_error, run_test, set_arguments, virtual_test_command
 from bpmpipe.data.runfile import read_run, run_parameters
+from bpmpipe.errors import InputError
 from bpmpipe.params import resolve
 
 
@@ -115,15 +116,24 @@ def test_interrupted_run_records_nothing(tmp_path):
     assert not out.with_suffix(".failed.json").exists()
 
 
-def test_ucs_command_uses_the_launcher_only_for_several_ranks(tmp_path):
+def test_virtual_test_command_uses_the_launcher_only_for_several_ranks(tmp_path):
     settings = {"bond.cohesion": 1.5e8, "specimen.seed": 3}
-    serial = ucs_command(config="p.yaml", specimen="s.nc", settings=settings, out="r.nc")
+    serial = virtual_test_command(config="p.yaml", specimen="s.nc", settings=settings, out="r.nc")
     assert serial[1:3] == ["ucs", "--config"]
     assert "--set" in serial and "bond.cohesion=150000000.0" in serial
-    parallel = ucs_command(config="p.yaml", specimen="s.nc", settings=settings, out="r.nc",
-                           ranks=4, launcher="srun")
+    parallel = virtual_test_command(config="p.yaml", specimen="s.nc", settings=settings,
+                                    out="r.nc", ranks=4, launcher="srun")
     assert parallel[:3] == ["srun", "-n", "4"]
     assert parallel[3:] == serial
+
+
+def test_virtual_test_command_runs_the_named_test_and_refuses_others():
+    brazilian = virtual_test_command(config="p.yaml", specimen="d.nc", settings={},
+                                     out="r.nc", test="bts")
+    assert brazilian[1:3] == ["bts", "--config"]
+    with pytest.raises(InputError, match="--test = 'triaxial' is not allowed: one of ucs, bts"):
+        virtual_test_command(config="p.yaml", specimen="s.nc", settings={}, out="r.nc",
+                             test="triaxial")
 
 
 def test_set_arguments_are_exact():

@@ -20,8 +20,8 @@ from bpmpipe.campaign.fit import response_data
 from bpmpipe.campaign.layout import (
     FIT_FIGURES,
     FIT_TABLES,
-    RESPONSES,
     SENSITIVITY_FIGURES,
+    TEST_RESPONSES,
 )
 from bpmpipe.campaign.optimize import (
     extreme_settings,
@@ -46,6 +46,9 @@ from conftest import DEFAULT_CONFIG
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
+#: the responses of a campaign of UCS tests only
+UCS_RESPONSES = TEST_RESPONSES["ucs"]
+
 
 def run_stages(layout, campaign, targets):
     """collect, fit, sensitivity, optimize; the validation runs at the pick; validate, report.
@@ -54,9 +57,11 @@ def run_stages(layout, campaign, targets):
     """
     design = read_design(layout.design)
     runs = [layout.run(run_id) for run_id in design["run_id"]]
-    models = [layout.model(response) for response in RESPONSES]
+    models = [layout.model(response) for response in campaign.responses]
+    brazilian = "bts" in campaign.tests
+    bts_runs = ["--bts-runs", *[layout.run(run_id, "bts") for run_id in design["run_id"]]]
     assert main(["collect", "--design", layout.design, "--runs", *runs,
-                 "--out", layout.dataset]) == 0
+                 *(bts_runs if brazilian else []), "--out", layout.dataset]) == 0
     assert main(["fit", "--dataset", layout.dataset, "--summary", layout.fit_summary,
                  "--transform", "ucs=none"]) == 0
     assert main(["sensitivity", "--dataset", layout.dataset,
@@ -67,7 +72,8 @@ def run_stages(layout, campaign, targets):
                  *[f"--target-sd={k}={v!r}" for k, v in campaign.target_sd.items()
                    if k in targets],
                  *[f"--diagnostic={k}={v!r}" for k, v in campaign.diagnostic.items()],
-                 "--validation-tolerance=ucs=0.05", "--validation-tolerance=young=0.03",
+                 *[f"--validation-tolerance={k}={v!r}"
+                   for k, v in campaign.validation["tolerance"].items() if k != "poisson"],
                  f"--replicates={campaign.validation['replicates']}",
                  "--extreme-replicates=2", "--validation-seeds",
                  *map(str, campaign.validation_seeds())]) == 0
@@ -76,6 +82,9 @@ def run_stages(layout, campaign, targets):
     rng = np.random.default_rng(11)
     for seed in seeds:
         write_synthetic_run(layout.validation_run(seed), campaign, settings, seed, rng)
+        if brazilian:
+            write_synthetic_run(layout.validation_run(seed, "bts"), campaign, settings, seed,
+                                rng, test="bts")
     extremes = planned_extreme_runs(layout.optimum)
     for end, seed in extremes:
         write_synthetic_run(layout.extreme_run(end, seed), campaign,
@@ -83,11 +92,15 @@ def run_stages(layout, campaign, targets):
     assert main(["validate", "--optimum", layout.optimum, "--models", *models,
                  "--seeds", *map(str, seeds), "--runs",
                  *[layout.validation_run(s) for s in seeds],
+                 *(["--bts-runs", *[layout.validation_run(s, "bts") for s in seeds]]
+                   if brazilian else []),
                  "--extreme-runs", *[layout.extreme_run(e, s) for e, s in extremes],
                  "--dataset", layout.dataset, "--out", layout.validation,
-                 "--tolerance=ucs=0.05", "--tolerance=young=0.03"]) == 0
+                 *[f"--tolerance={k}={v!r}" for k, v in campaign.validation["tolerance"].items()
+                   if k != "poisson"]]) == 0
     assert main(["report", "--seeds", *map(str, seeds), "--inputs",
-                 *report_input_files(layout, seeds), "--out", layout.report]) == 0
+                 *report_input_files(layout, seeds, campaign.responses),
+                 "--out", layout.report]) == 0
 
 
 @pytest.fixture(scope="module")
@@ -108,9 +121,81 @@ def unreachable(tmp_path_factory):
     return campaign, layout
 
 
+@pytest.fixture(scope="module")
+def brazilian(tmp_path_factory):
+    """The synthetic campaign with a Brazilian test per design run and BTS a third target;
+    one design run's Brazilian test failed as a simulation (its UCS test did not)."""
+    config = yaml.safe_load(DEFAULT_CONFIG.read_text())
+    config["design"]["tests"] = ["ucs", "bts"]
+    config["target_sd"]["bts"] = 1.3e6
+    del config["diagnostic"]["bts"]
+    campaign = campaign_config(config, bts=9.3e6)
+    layout = write_synthetic_campaign(tmp_path_factory.mktemp("brazilian") / "synthetic",
+                                      campaign, failed_bts_run="a05")
+    run_stages(layout, campaign, campaign.targets)
+    return campaign, layout
+
+
+def test_a_brazilian_test_per_design_run_is_collected_beside_the_ucs_test(brazilian):
+    _, layout = brazilian
+    dataset = read_dataset(layout.dataset)
+    assert json.loads(dataset.attrs["tests_json"]) == ["ucs", "bts"]
+    a05 = dataset.sel(run="a05")
+    assert str(a05["status"].item()) == "done" and math.isfinite(float(a05["ucs_pa"]))
+    assert str(a05["bts_status"].item()) == "failed"
+    assert "split at the jaws" in str(a05["bts_failure_message"].item())
+    assert math.isnan(float(a05["bts_pa"]))
+    done = dataset.where(dataset["bts_status"] == "done", drop=True)
+    assert np.all(done["bts_steps"] == 800) and np.all(dataset["steps"] == 1000)
+    assert np.all(np.isfinite(done["bts_pa"]))
+
+
+def test_the_brazilian_test_is_fitted_and_its_failed_run_left_out_of_its_fit_only(brazilian):
+    _, layout = brazilian
+    summary = json.loads(Path(layout.fit_summary).read_text())
+    assert list(summary) == ["ucs", "young", "poisson", "bts"]
+    assert summary["ucs"]["excluded_runs"] == []
+    assert summary["bts"]["excluded_runs"] == [
+        {"run": "a05", "reason": "bts run failed: simulation failed: the disc split at the "
+                                 "jaws"}]
+    assert summary["bts"]["variable"] == "bts_pa"
+    assert summary["bts"]["statistics"]["r_squared"] > 0.99
+    assert read_model(layout.model("bts")).response == "bts"
+
+
+def test_bts_as_a_third_target_is_hit_and_validated(brazilian):
+    campaign, layout = brazilian
+    optimum = json.loads(Path(layout.optimum).read_text())
+    assert optimum["reachable"], optimum["message"]
+    assert optimum["split"]["targets"] == {"ucs": 2.0e8, "young": 6.9e10, "bts": 9.3e6}
+    for response, target in campaign.targets.items():
+        assert optimum["predictions"][response]["mean"] == pytest.approx(target, rel=1e-3)
+    validation = json.loads(Path(layout.validation).read_text())
+    bts = validation["responses"]["bts"]
+    assert list(bts["observed"]) == [str(s) for s in validation["seeds"]]
+    assert bts["tolerance"] == 0.10 and bts["equivalence"] is not None
+    assert bts["relative_error"] == pytest.approx(bts["mean"] / 9.3e6 - 1.0)
+    for member in validation["extremes"].values():  # the extremes run the UCS test only
+        assert member["observed"]["bts"] == {} and member["mean"]["bts"] is None
+    page = Path(layout.report).read_text()
+    assert "<section id='response-bts'>" in page
+
+
+def test_collect_refuses_a_run_file_of_the_wrong_test(brazilian, tmp_path, capsys):
+    _, layout = brazilian
+    design = read_design(layout.design)
+    runs = [layout.run(run_id) for run_id in design["run_id"]]
+    out = tmp_path / "campaign.nc"
+    assert main(["collect", "--design", layout.design, "--runs", *runs, "--bts-runs", *runs,
+                 "--out", str(out)]) == 2
+    error = capsys.readouterr().err
+    assert "bts run f01" in error and "a run file of the bts test; it is of the ucs test" in error
+    assert not out.exists()
+
+
 def test_fit_writes_tables_models_and_figures(reached):
     _, layout = reached
-    for response in RESPONSES:
+    for response in UCS_RESPONSES:
         for table in FIT_TABLES:
             assert Path(layout.fit_table(response, table)).stat().st_size > 0
         for figure in FIT_FIGURES:
@@ -127,7 +212,7 @@ def test_fit_writes_tables_models_and_figures(reached):
 
 def test_sensitivity_finds_the_governing_factors_of_the_truth(reached):
     _, layout = reached
-    for response in RESPONSES:
+    for response in UCS_RESPONSES:
         for figure in SENSITIVITY_FIGURES:
             path = layout.sensitivity_figure(response, figure)
             assert Path(path).read_bytes()[:8] == PNG_SIGNATURE
@@ -235,7 +320,7 @@ def test_optimum_records_the_split_the_ranges_and_the_plan(reached):
 def test_report_is_self_contained_and_names_the_failed_run(reached):
     _, layout = reached
     page = Path(layout.report).read_text()
-    assert page.count("data:image/png;base64,") == 1 + len(RESPONSES) * (
+    assert page.count("data:image/png;base64,") == 1 + len(UCS_RESPONSES) * (
         len(FIT_FIGURES) + len(SENSITIVITY_FIGURES))
     assert "<img alt='stress-strain curves'" in page
     for heading in ("Summary", "Design", "Run status", "Stress-strain curves",

@@ -1,4 +1,5 @@
-# All design runs in one dataset (dimension `run`; curves on a common strain grid).
+# All design runs in one dataset (dimension `run`; curves on a common strain grid), with
+# each run's Brazilian test when design.tests has one.
 #
 # It reads exactly the run file of every design run: a run that failed as a simulation
 # has a failure run file (the job succeeded, see simulate.smk), so it is collected as
@@ -11,10 +12,12 @@ rule collect:
     input:
         design=L.design,
         runs=[L.run(run_id) for run_id in RUN_IDS],
+        bts_runs=[L.run(run_id, "bts") for run_id in RUN_IDS if "bts" in CAMPAIGN.tests],
     output:
         L.dataset,
     log:
         L.log("collect"),
     shell:
         "python -m bpmpipe.campaign collect --design {input.design} --runs {input.runs}"
-        " --out {output} > {log} 2>&1"
+        + with_tests(" --bts-runs {input.bts_runs}")
+        + " --out {output} > {log} 2>&1"

@@ -19,6 +19,13 @@ def as_json(mapping):
     return json.dumps(mapping, sort_keys=True)
 
 
+def with_tests(arguments):
+    """``arguments`` for a campaign with a Brazilian test, else nothing: the shell command
+    of a UCS-only campaign stays the text it was before campaigns could run other tests,
+    so its finished jobs do not look changed."""
+    return arguments if "bts" in CAMPAIGN.tests else ""
+
+
 def design_run_settings(wildcards):
     """--set arguments of a design run: its factor values."""
     return quoted(set_arguments(SETTINGS_OF[wildcards.run_id]))
@@ -38,7 +45,7 @@ def planned_extremes(wildcards):
 
 # The files the report reads (bpmpipe.campaign.report.report_inputs): those known before
 # the checkpoint, and the validation runs and their specimens, known after it.
-REPORT_INPUTS = report_inputs(L, [])
+REPORT_INPUTS = report_inputs(L, [], CAMPAIGN.responses)
 REPORT_AFTER_CHECKPOINT = ("validation_runs", "specimens")
 
 
@@ -49,7 +56,9 @@ def report_files_before_checkpoint(wildcards):
 
 def report_files_after_checkpoint(name):
     """Input function: the report's files ``name`` for the validation seeds."""
-    return lambda wildcards: report_inputs(L, planned_validation_seeds(wildcards))[name]
+    return lambda wildcards: report_inputs(
+        L, planned_validation_seeds(wildcards), CAMPAIGN.responses
+    )[name]
 
 
 def refuse_oversubscription():

@@ -16,13 +16,13 @@ rule fit:
     output:
         summary=report(L.fit_summary, caption="../report/fit_summary.rst",
                        category="Response surfaces"),
-        models=[L.model(response) for response in RESPONSES],
-        tables=[L.fit_table(response, table) for response in RESPONSES for table in FIT_TABLES],
+        models=[L.model(response) for response in CAMPAIGN.responses],
+        tables=[L.fit_table(response, table) for response in CAMPAIGN.responses for table in FIT_TABLES],
         figures=[
             report(L.fit_figure(response, figure), caption="../report/fit_figure.rst",
                    category="Response surfaces", subcategory=response,
                    labels={"response": response, "figure": figure})
-            for response in RESPONSES
+            for response in CAMPAIGN.responses
             for figure in FIT_FIGURES
         ],
     params:

@@ -8,7 +8,7 @@
 # lint: software is the bpmpipe environment (common.smk)
 checkpoint optimize:
     input:
-        models=[L.model(response) for response in RESPONSES],
+        models=[L.model(response) for response in CAMPAIGN.responses],
         design=L.design,
     output:
         optimum=report(L.optimum, caption="../report/optimum.rst", category="Calibration"),

@@ -12,12 +12,12 @@ rule sensitivity:
     output:
         summary=report(L.sensitivity_summary, caption="../report/sensitivity_summary.rst",
                        category="Sensitivity"),
-        tables=[L.effects_table(response) for response in RESPONSES],
+        tables=[L.effects_table(response) for response in CAMPAIGN.responses],
         figures=[
             report(L.sensitivity_figure(response, figure),
                    caption="../report/sensitivity_figure.rst", category="Sensitivity",
                    subcategory=response, labels={"response": response, "figure": figure})
-            for response in RESPONSES
+            for response in CAMPAIGN.responses
             for figure in SENSITIVITY_FIGURES
         ],
     params:

@@ -36,3 +36,29 @@ rule simulate:
         "python -m bpmpipe.campaign simulate --config {input.config} --specimen {input.specimen}"
         " --seed {params.seed} {params.settings} --out {output} --ranks {resources.tasks}"
         " --mpi-launcher {params.launcher} --label {wildcards.run_id} > {log} 2>&1"
+
+
+# The Brazilian test of a design point, on the disc of its seed (campaigns with bts in
+# design.tests); recorded like the UCS test (a simulation failure is a result).
+# lint: software is the bpmpipe environment (common.smk)
+rule simulate_bts:
+    input:
+        config=L.physics,
+        specimen=lambda wildcards: L.specimen(SEED_OF[wildcards.run_id], "bts"),
+        warm=ancient(L.warmup),
+    output:
+        L.run("{run_id}", "bts"),
+    params:
+        settings=design_run_settings,
+        seed=lambda wildcards: SEED_OF[wildcards.run_id],
+        launcher=MPI_LAUNCHER,
+    threads: RANKS
+    resources:
+        **MPI_JOB,
+    log:
+        L.log("simulate", "bts", "{run_id}"),
+    shell:
+        "python -m bpmpipe.campaign simulate --test bts --config {input.config}"
+        " --specimen {input.specimen} --seed {params.seed} {params.settings} --out {output}"
+        " --ranks {resources.tasks} --mpi-launcher {params.launcher}"
+        " --label {wildcards.run_id}-bts > {log} 2>&1"

@@ -32,3 +32,20 @@ rule specimen:
     shell:
         "bpmpipe genesis --config {input.config} --seed {wildcards.seed} --out {output}"
         " --json > {log} 2>&1"
+
+
+# The Brazilian test's disc of a seed (campaigns with bts in design.tests): the same
+# genesis on the disc the test loads, so a design point's UCS and BTS share the seed's
+# packing statistics (not its balls: a disc is not a slice of the cylinder).
+# lint: software is the bpmpipe environment (common.smk)
+rule disc_specimen:
+    input:
+        config=L.specimen_config,
+        warm=ancient(L.warmup),
+    output:
+        L.specimen("{seed}", "bts"),
+    log:
+        L.log("specimens", "disc_{seed}"),
+    shell:
+        "bpmpipe genesis --config {input.config} --seed {wildcards.seed}"
+        " --set specimen.shape=disc --out {output} --json > {log} 2>&1"

@@ -1,4 +1,5 @@
-# Validation: fresh UCS tests at the pick on the seeds of optimum.json's validation_plan
+# Validation: fresh UCS tests (and Brazilian tests, with bts in design.tests) at the pick
+# on the seeds of optimum.json's validation_plan
 # (as many as the equivalence test's power needs, from the seeds reserved by the config),
 # and at the two extremes of the solution family on the first of them; compared with the
 # prediction by a TOST (validation.json).  A validation run is an MPI job like a design
@@ -27,6 +28,32 @@ rule validation_run:
         " --specimen {input.specimen} --seed {wildcards.seed} {params.settings}"
         " --out {output} --ranks {resources.tasks} --mpi-launcher {params.launcher}"
         " --label validation-s{wildcards.seed} > {log} 2>&1"
+
+
+# The Brazilian test at the pick on each validation seed's disc (campaigns with bts in
+# design.tests; the family's extremes run the UCS test only).
+# lint: software is the bpmpipe environment (common.smk)
+rule validation_bts_run:
+    input:
+        optimum=L.optimum,
+        config=L.physics,
+        specimen=L.specimen("{seed}", "bts"),
+        warm=ancient(L.warmup),
+    output:
+        L.validation_run("{seed}", "bts"),
+    params:
+        settings=lambda wildcards, input: quoted(set_arguments(validation_settings(input.optimum))),
+        launcher=MPI_LAUNCHER,
+    threads: RANKS
+    resources:
+        **MPI_JOB,
+    log:
+        L.log("validation", "bts_s{seed}"),
+    shell:
+        "python -m bpmpipe.campaign simulate --test bts --config {input.config}"
+        " --specimen {input.specimen} --seed {wildcards.seed} {params.settings}"
+        " --out {output} --ranks {resources.tasks} --mpi-launcher {params.launcher}"
+        " --label validation-bts-s{wildcards.seed} > {log} 2>&1"
 
 
 # lint: software is the bpmpipe environment (common.smk)
@@ -61,10 +88,15 @@ rule validation_extreme_run:
 rule validate:
     input:
         optimum=L.optimum,
-        models=[L.model(response) for response in RESPONSES],
+        models=[L.model(response) for response in CAMPAIGN.responses],
         dataset=L.dataset,
         runs=lambda wildcards: [
             L.validation_run(seed) for seed in planned_validation_seeds(wildcards)
+        ],
+        bts_runs=lambda wildcards: [
+            L.validation_run(seed, "bts")
+            for seed in planned_validation_seeds(wildcards)
+            if "bts" in CAMPAIGN.tests
         ],
         extremes=planned_extremes,
     output:
@@ -83,4 +115,5 @@ rule validate:
     shell:
         "python -m bpmpipe.campaign validate --optimum {input.optimum}"
         " --models {input.models} --dataset {input.dataset} --seeds {params.seeds} --runs {input.runs}"
-        " --extreme-runs {input.extremes} --out {output} {params.args} > {log} 2>&1"
+        + with_tests(" --bts-runs {input.bts_runs}")
+        + " --extreme-runs {input.extremes} --out {output} {params.args} > {log} 2>&1"

@@ -90,6 +90,13 @@ properties:
       base_seed: {type: integer, minimum: 0, default: 1}
       blocks: {type: integer, minimum: 1, default: 1}
       centre_replicate_seeds: {type: boolean, default: true}
+      tests:
+        description: the virtual tests run at every design point and validation seed (ucs always; bts adds a Brazilian test on a disc of the same seed, so BTS can be a target and is fitted)
+        type: array
+        items: {enum: [ucs, bts]}
+        minItems: 1
+        uniqueItems: true
+        default: [ucs]
 
   fit:
     type: object
@@ -104,6 +111,8 @@ properties:
           ucs: {enum: [none, log, boxcox], default: none}
           young: {enum: [none, log, boxcox], default: none}
           poisson: {enum: [none, log, boxcox], default: none}
+          # no default: a campaign without a Brazilian test keeps the fit arguments it had
+          bts: {enum: [none, log, boxcox]}
       eliminate: {type: boolean, default: true}
       p_to_remove: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.05}
 
@@ -142,6 +151,8 @@ properties:
           ucs: {type: number, exclusiveMinimum: 0, default: 0.05}
           young: {type: number, exclusiveMinimum: 0, default: 0.03}
           poisson: {type: number, exclusiveMinimum: 0, default: 0.15}
+          # default 0.10 when design.tests has bts (bpmpipe.campaign.config)
+          bts: {type: number, exclusiveMinimum: 0}
 
   convergence:
     # `snakemake convergence`: the pick at these resolutions on this many fresh seeds

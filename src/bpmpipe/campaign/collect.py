@@ -20,14 +20,19 @@ status along ``run``
 provenance along ``run``
     ``config_hash``, ``bpmpipe_version``, ``git_commit``, ``host``, ``created_utc``,
     ``ranks``.
+the other tests along ``run`` (``design.tests``, e.g. the Brazilian test)
+    The same status, response and provenance variables of each design run's other
+    test, named by :func:`bpmpipe.campaign.layout.dataset_variable` (``bts_pa``,
+    ``bts_status``, ``bts_steps``, ``bts_config_hash``, ...); their curves are not on
+    the axial-strain grid and stay in the run files.
 curves along ``run`` x ``strain``
     ``curve_axial_stress``, ``curve_lateral_strain``, ``curve_breaks_tension``,
     ``curve_breaks_shear``: each run's curve linearly interpolated onto the grid up to
     the run's final strain, NaN after it.
 attributes
     ``campaign``, ``factors_json`` (design order), ``factor_levels_json`` (natural values
-    at coded -1/+1), ``alpha``, ``Conventions``, ``title``, ``created_utc``,
-    ``bpmpipe_version``.
+    at coded -1/+1), ``tests_json`` (the tests of every design run), ``alpha``,
+    ``Conventions``, ``title``, ``created_utc``, ``bpmpipe_version``.
 """
 
 import json
@@ -39,7 +44,7 @@ import xarray as xr
 
 import bpmpipe
 from bpmpipe.campaign.design import axial_distance_of, factor_names, unit_levels_of
-from bpmpipe.campaign.layout import RESPONSES
+from bpmpipe.campaign.layout import BASE_TEST, TEST_RESPONSES, dataset_variable
 from bpmpipe.data.atomic import atomic_path
 from bpmpipe.data.netcdf import load_netcdf
 from bpmpipe.data.runfile import CURVE_META, RESPONSE_META, read_run, run_parameters
@@ -73,7 +78,8 @@ PROVENANCE = {
 PARAMETER_RTOL = 1e-9
 
 
-def collect_runs(design, run_paths, *, campaign, strain_points=DEFAULT_STRAIN_POINTS):
+def collect_runs(design, run_paths, *, campaign, strain_points=DEFAULT_STRAIN_POINTS,
+                 test_runs=None):
     """Build the campaign dataset from the design table and the run files.
 
     Parameters
@@ -81,7 +87,10 @@ def collect_runs(design, run_paths, *, campaign, strain_points=DEFAULT_STRAIN_PO
     design : pandas.DataFrame
         The design table (:func:`bpmpipe.campaign.design.read_design`).
     run_paths : Mapping[str, str]
-        Run id -> run file, for every run of the design.
+        Run id -> UCS run file, for every run of the design.
+    test_runs : Mapping[str, Mapping[str, str]], optional
+        Test name (``bts``) -> run id -> run file of that test, for every run of the
+        design.
     campaign : str
         Campaign name (an attribute of the dataset).
     strain_points : int
@@ -101,18 +110,24 @@ def collect_runs(design, run_paths, *, campaign, strain_points=DEFAULT_STRAIN_PO
     """
     if not (isinstance(strain_points, int) and strain_points >= 2):
         raise InputError("strain_points", strain_points, "a whole number >= 2")
-    missing = [run_id for run_id in design["run_id"] if run_id not in run_paths]
-    if missing:
-        raise InputError("runs", ", ".join(missing), "a run file for every run of the design")
+    test_runs = dict(test_runs or {})
+    unknown = [test for test in test_runs if test == BASE_TEST or test not in TEST_RESPONSES]
+    if unknown:
+        raise InputError("test_runs", ", ".join(unknown), "tests other than ucs: "
+                         + ", ".join(t for t in TEST_RESPONSES if t != BASE_TEST))
+    for test, paths in {BASE_TEST: run_paths, **test_runs}.items():
+        missing = [run_id for run_id in design["run_id"] if run_id not in paths]
+        if missing:
+            raise InputError(f"{test} runs", ", ".join(missing),
+                             "a run file for every run of the design")
     factors = factor_names(design)
-    runs = [_read_checked(run_paths[row["run_id"]], row, factors)
+    runs = [_read_checked(run_paths[row["run_id"]], row, factors, BASE_TEST)
             for _, row in design.iterrows()]
 
     finals = [r["curves"]["axial_strain"][-1] for r in runs
               if r["status"] == STATUS_DONE and len(r["curves"].get("axial_strain", ())) > 0]
     grid = np.linspace(0.0, max(finals) if finals else 0.0, strain_points)
 
-    run_dim = ("run",)
     coords = {
         "run": ("run", np.array(list(design["run_id"]), dtype=str),
                 {"units": "1", "long_name": "design run id"}),
@@ -133,25 +148,13 @@ def collect_runs(design, run_paths, *, campaign, strain_points=DEFAULT_STRAIN_PO
         coords[CODED_PREFIX + name] = ("run", design[CODED_PREFIX + name].to_numpy(dtype=float),
                                        {"units": "1", "long_name": f"coded level of {name}"})
 
-    data = {
-        "status": (run_dim, np.array([r["status"] for r in runs]),
-                   {"units": "1", "long_name": "outcome of the run (done or failed)"}),
-        "exit_code": (run_dim, np.array([r["exit_code"] for r in runs], dtype=np.int64),
-                      {"units": "1", "long_name": "exit code of bpmpipe ucs (0 = done)"}),
-        "failure_message": (run_dim, np.array([r["failure_message"] for r in runs]),
-                            {"units": "1", "long_name": "why the run failed (empty if done)"}),
-    }
-    measured = set(RESPONSES.values()).union(*(r["responses"] for r in runs))
-    for name, (unit, long_name) in RESPONSE_META.items():
-        if name not in measured:
-            continue
-        data[name] = (run_dim, np.array([r["responses"].get(name, math.nan) for r in runs],
-                                        dtype=float),
-                      {"units": unit, "long_name": long_name})
-    for name, (dtype, long_name) in PROVENANCE.items():
-        values = [r["provenance"].get(name, "" if dtype is str else -1) for r in runs]
-        data[name] = (run_dim, np.array(values, dtype=dtype),
-                      {"units": "1", "long_name": long_name})
+    data = _status_variables(runs, BASE_TEST)
+    data.update(_run_variables(runs, BASE_TEST))
+    for test, paths in test_runs.items():
+        others = [_read_checked(paths[row["run_id"]], row, factors, test)
+                  for _, row in design.iterrows()]
+        data.update(_status_variables(others, test))
+        data.update(_run_variables(others, test))
     for name in GRID_CURVES:
         unit, long_name = CURVE_META[name]
         data[f"curve_{name}"] = (("run", "strain"),
@@ -165,6 +168,7 @@ def collect_runs(design, run_paths, *, campaign, strain_points=DEFAULT_STRAIN_PO
         "campaign": campaign,
         "factors_json": json.dumps(factors),
         "factor_levels_json": json.dumps({k: list(v) for k, v in levels.items()}),
+        "tests_json": json.dumps([BASE_TEST, *test_runs]),
         "alpha": axial_distance_of(design),
         "bpmpipe_version": bpmpipe.__version__,
         "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
@@ -172,9 +176,49 @@ def collect_runs(design, run_paths, *, campaign, strain_points=DEFAULT_STRAIN_PO
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
-def _read_checked(path, row, factors):
-    """Status, responses, provenance and curves of one run file, checked against its row."""
+def _status_variables(runs, test):
+    """``status``, ``exit_code`` and ``failure_message`` of one test's runs."""
+    run_dim = ("run",)
+    return {
+        dataset_variable(test, "status"): (
+            run_dim, np.array([r["status"] for r in runs]),
+            {"units": "1", "long_name": f"outcome of the {test} run (done or failed)"}),
+        dataset_variable(test, "exit_code"): (
+            run_dim, np.array([r["exit_code"] for r in runs], dtype=np.int64),
+            {"units": "1", "long_name": f"exit code of bpmpipe {test} (0 = done)"}),
+        dataset_variable(test, "failure_message"): (
+            run_dim, np.array([r["failure_message"] for r in runs]),
+            {"units": "1", "long_name": f"why the {test} run failed (empty if done)"}),
+    }
+
+
+def _run_variables(runs, test):
+    """Responses and provenance of one test's runs: every response some run has, and
+    always the ones a campaign fits from the test."""
+    run_dim = ("run",)
+    data = {}
+    measured = set(TEST_RESPONSES[test].values()).union(*(r["responses"] for r in runs))
+    for name, (unit, long_name) in RESPONSE_META.items():
+        if name not in measured:
+            continue
+        data[dataset_variable(test, name)] = (
+            run_dim, np.array([r["responses"].get(name, math.nan) for r in runs], dtype=float),
+            {"units": unit, "long_name": long_name})
+    for name, (dtype, long_name) in PROVENANCE.items():
+        values = [r["provenance"].get(name, "" if dtype is str else -1) for r in runs]
+        data[dataset_variable(test, name)] = (run_dim, np.array(values, dtype=dtype),
+                                              {"units": "1", "long_name": long_name})
+    return data
+
+
+def _read_checked(path, row, factors, test):
+    """Status, responses, provenance and curves of one run file, checked against its row
+    and its test."""
     ds = read_run(path)
+    made_by = str(ds.attrs.get("test", BASE_TEST))
+    if made_by != test:
+        raise InputError(f"{test} run {row['run_id']}", path,
+                         f"a run file of the {test} test; it is of the {made_by} test")
     params = run_parameters(ds)
     for name in factors:
         made, wanted = params.get(name), float(row[name])
@@ -236,6 +280,12 @@ def read_dataset(path):
 def dataset_factors(dataset):
     """Factor names of a campaign dataset, in design order."""
     return json.loads(dataset.attrs["factors_json"])
+
+
+def dataset_tests(dataset):
+    """The tests of every design run of a campaign dataset (``ucs`` only for a dataset
+    collected before a campaign could run others)."""
+    return tuple(json.loads(dataset.attrs.get("tests_json", json.dumps([BASE_TEST]))))
 
 
 def dataset_levels(dataset):

@@ -28,10 +28,14 @@ import jsonschema
 
 from bpmpipe.campaign.design import design_table, validation_seeds
 from bpmpipe.campaign.layout import (
+    BASE_TEST,
     EFFECT_SECTION,
     PHYSICS_SECTIONS,
     RESPONSES,
     SPECIMEN_SECTIONS,
+    TEST_OF,
+    TEST_RESPONSES,
+    campaign_responses,
 )
 from bpmpipe.data.yamlio import load_yaml
 from bpmpipe.errors import FileInputError, InputError
@@ -43,6 +47,15 @@ CLOSEST_RULES = ("closest-to-centre", "closest-to-center")
 
 #: the parameter that the design sets per run and a config may not set
 SEED_KEY = "specimen.seed"
+
+#: validation tolerance of a response the schema gives no default for (a response of an
+#: optional test: a default there would change the arguments, and so rerun the stages,
+#: of every campaign without the test); BTS: the seed-to-seed scatter of a Brazilian
+#: test is about twice a UCS test's (docs/campaign.md)
+OPTIONAL_TOLERANCES = {"bts": 0.10}
+
+#: keys of the design section that are not arguments of the design table
+DESIGN_TESTS_KEY = "tests"
 
 
 class ConfigError(InputError):
@@ -91,6 +104,9 @@ class Campaign:
         and the seed, which each run sets.
     design, fit, optimize, validation, run : dict
         The sections of the same names, defaults filled in.
+    tests : tuple[str, ...]
+        The virtual tests run at every design point and validation seed
+        (``design.tests``), the UCS test first.
     """
 
     name: str
@@ -106,10 +122,21 @@ class Campaign:
     optimize: dict
     validation: dict
     run: dict
+    tests: tuple
+
+    @property
+    def responses(self):
+        """The responses the campaign fits (name -> run-file variable)."""
+        return campaign_responses(self.tests)
+
+    @property
+    def extra_tests(self):
+        """The tests besides the UCS test, in order."""
+        return tuple(test for test in self.tests if test != BASE_TEST)
 
     def design_table(self):
         """The design table (run id, point type, coded and natural values, seed)."""
-        return design_table(self.factors, **self.design)
+        return design_table(self.factors, **design_geometry(self.design))
 
     def validation_seeds(self):
         """Packing seeds the validation runs may use (fresh: used by no design run).
@@ -149,6 +176,18 @@ class Campaign:
     def specimen_sections(self):
         """The sections specimen genesis reads."""
         return self.physics_sections(SPECIMEN_SECTIONS)
+
+
+def design_geometry(design):
+    """The design section's arguments of :func:`bpmpipe.campaign.design.design_table`."""
+    return {key: value for key, value in design.items() if key != DESIGN_TESTS_KEY}
+
+
+def campaign_tests(design):
+    """The tests of a design section, the UCS test first, in the order of
+    :data:`bpmpipe.campaign.layout.TEST_RESPONSES`."""
+    named = set(design.get(DESIGN_TESTS_KEY, [BASE_TEST])) | {BASE_TEST}
+    return tuple(test for test in TEST_RESPONSES if test in named)
 
 
 def optional_mechanism(key):
@@ -202,6 +241,12 @@ def validate_config(config, schema):
     problems, physics, factors = _semantic_checks(filled)
     if problems:
         raise ConfigError(problems)
+    tests = campaign_tests(filled["design"])
+    validation = dict(filled["validation"])
+    validation["tolerance"] = {
+        **{name: value for name, value in OPTIONAL_TOLERANCES.items()
+           if name in campaign_responses(tests)},
+        **validation["tolerance"]}
     return Campaign(
         name=filled["campaign"],
         config=filled,
@@ -216,8 +261,9 @@ def validate_config(config, schema):
         design=dict(filled["design"]),
         fit=dict(filled["fit"]),
         optimize=dict(filled["optimize"]),
-        validation=dict(filled["validation"]),
+        validation=validation,
         run=dict(filled["run"]),
+        tests=tests,
     )
 
 
@@ -263,12 +309,32 @@ def _semantic_checks(config):
             if name not in config["targets"] and value is not None:
                 problems.append(f"{section}.{name}: for a response without a target; "
                                 "targets: " + ", ".join(config["targets"]))
+    tests = config["design"]["tests"]
+    if BASE_TEST not in tests:
+        problems.append(f"design.tests = {tests!r}: must include {BASE_TEST} (every campaign "
+                        "runs the UCS test; add the others to it)")
+    fitted = campaign_responses(campaign_tests(config["design"]))
     for name, value in config["targets"].items():
-        if name not in RESPONSES:
+        if name in fitted:
+            continue
+        if name in RESPONSES:
+            problems.append(
+                f"targets.{name} = {value!r}: measured by the {TEST_OF[name]} test, which "
+                f"design.tests = {tests!r} does not run; add {TEST_OF[name]} to design.tests "
+                "or give it under diagnostic:")
+        else:
             problems.append(
                 f"targets.{name} = {value!r}: no virtual test of a campaign measures {name} "
-                "yet (each design run is a UCS test: " + ", ".join(RESPONSES) + "); give it "
+                "yet (the design runs' tests give " + ", ".join(RESPONSES) + "); give it "
                 "under diagnostic: so the gap diagnosis compares it")
+    for name in config["fit"]["transform"]:
+        if name not in fitted:
+            problems.append(f"fit.transform.{name}: for a response this campaign does not fit "
+                            f"(design.tests = {tests!r})")
+    for name in config["validation"]["tolerance"]:
+        if name not in fitted:
+            problems.append(f"validation.tolerance.{name}: for a response this campaign does "
+                            f"not measure (design.tests = {tests!r})")
     for name, value in config["diagnostic"].items():
         if name in config["targets"] and value is not None:
             problems.append(f"diagnostic.{name}: also a target; a lab feature is fitted "
@@ -309,7 +375,7 @@ def _signature_checks(section):
 def _design_checks(config, factors):
     """Problems of the design, the optimisation rule and the validation seeds."""
     try:
-        table = design_table(factors, **config["design"])
+        table = design_table(factors, **design_geometry(config["design"]))
     except InputError as error:
         parameter = error.parameter
         if parameter in factors:

@@ -1,6 +1,8 @@
 """Response surfaces of a campaign: fit, tables, model files, figures, sensitivity.
 
-Each response of :data:`bpmpipe.campaign.layout.RESPONSES` is fitted with
+Each response the dataset's tests measure (:func:`bpmpipe.campaign.layout.campaign_responses`:
+UCS, E and nu from the UCS test; BTS when the design runs have a Brazilian test) is
+fitted with
 :func:`bpmpipe.rsm.fit_response_surface`, the packing seed of each run as a random
 effect (:mod:`bpmpipe.rsm.packing`), to the runs that are done and have a finite
 value of it; failed runs and runs without the response are left out and listed in the
@@ -13,8 +15,21 @@ import json
 import numpy as np
 import pandas as pd
 
-from bpmpipe.campaign.collect import STATUS_DONE, dataset_factors, dataset_levels
-from bpmpipe.campaign.layout import FIT_FIGURES, RESPONSES, SENSITIVITY_FIGURES
+from bpmpipe.campaign.collect import (
+    STATUS_DONE,
+    dataset_factors,
+    dataset_levels,
+    dataset_tests,
+)
+from bpmpipe.campaign.layout import (
+    BASE_TEST,
+    FIT_FIGURES,
+    RESPONSES,
+    SENSITIVITY_FIGURES,
+    TEST_OF,
+    campaign_responses,
+    dataset_variable,
+)
 from bpmpipe.data.atomic import atomic_path, write_text_atomic
 from bpmpipe.data.jsonable import plain
 from bpmpipe.doe.coding import CODED_PREFIX
@@ -51,16 +66,18 @@ def response_data(dataset, response):
         ``{"run": id, "reason": text}`` for every run left out.
     """
     factors = dataset_factors(dataset)
+    test = TEST_OF[response]
+    which = "" if test == BASE_TEST else f"{test} "
     values = dataset[RESPONSES[response]].to_numpy().astype(float)
-    status = dataset["status"].to_numpy().astype(str)
-    messages = dataset["failure_message"].to_numpy().astype(str)
+    status = dataset[dataset_variable(test, "status")].to_numpy().astype(str)
+    messages = dataset[dataset_variable(test, "failure_message")].to_numpy().astype(str)
     runs = dataset["run"].to_numpy().astype(str)
     keep = (status == STATUS_DONE) & np.isfinite(values)
     excluded = []
     for run, ok, state, message, value in zip(runs, keep, status, messages, values,
                                               strict=True):
         if not ok:
-            reason = (f"run failed: {message}" if state != STATUS_DONE
+            reason = (f"{which}run failed: {message}" if state != STATUS_DONE
                       else f"{RESPONSES[response]} is {value}")
             excluded.append({"run": str(run), "reason": reason})
     coded = pd.DataFrame({name: dataset[CODED_PREFIX + name].to_numpy().astype(float)[keep]
@@ -69,7 +86,7 @@ def response_data(dataset, response):
 
 
 def fit_campaign(dataset, *, transforms, eliminate=True, p_to_remove=0.05):
-    """Fit every response of a campaign dataset.
+    """Fit every response a campaign dataset's tests measure.
 
     Parameters
     ----------
@@ -96,7 +113,7 @@ def fit_campaign(dataset, *, transforms, eliminate=True, p_to_remove=0.05):
     seed_of = dict(zip(dataset["run"].to_numpy().astype(str),
                        dataset["seed"].to_numpy().astype(np.int64), strict=True))
     fits = {}
-    for response in RESPONSES:
+    for response in campaign_responses(dataset_tests(dataset)):
         coded, values, excluded = response_data(dataset, response)
         seeds = np.array([seed_of[run] for run in coded.index], dtype=np.int64)
         try:

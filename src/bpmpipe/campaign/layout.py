@@ -9,8 +9,10 @@ from :class:`CampaignLayout`, so a file is named in one place only::
         config/campaign.yaml       the whole validated configuration (the record)
         design.csv                 the CCD: run id, point type, coded and natural values, seed
         warmup.json                numba cache warm-up (`bpmpipe warmup`, before the fan-out)
-        specimens/seed_<s>.nc      one packing per seed
+        specimens/seed_<s>.nc      one packing per seed (the UCS cylinder)
+        specimens/disc_<s>.nc      one Brazilian disc per seed (campaigns with a BTS test)
         runs/<run id>.nc           one virtual UCS test per design point
+        runs/bts/<run id>.nc       one Brazilian test per design point (if design.tests has it)
         runs/<run id>.failed.json  why the last attempt of a run failed (retried on rerun)
         campaign.nc                all design runs in one dataset (dimension ``run``)
         fit/                       ANOVA, coefficient, statistics, diagnostics tables; plots
@@ -18,6 +20,7 @@ from :class:`CampaignLayout`, so a file is named in one place only::
         sensitivity/               Pareto, effect and contour plots; factor importance
         optimum.json, family.csv   the calibrated parameters and the family of solutions
         validation/s<seed>.nc      validation runs at the optimum, on fresh seeds
+        validation/bts/s<seed>.nc  the Brazilian tests of the validation seeds
         validation/extreme_<end>_s<seed>.nc  runs at the family's two extremes (low, high)
         validation.json            observed vs predicted at the optimum
         report.html                the self-contained report
@@ -31,8 +34,44 @@ the campaign launcher, ``.snakemake/bpmpipe-campaign.lock`` (see
 from dataclasses import dataclass
 from pathlib import Path
 
-#: the responses fitted by a campaign, by name, with the run-file variable holding each
-RESPONSES = {"ucs": "ucs_pa", "young": "young_pa", "poisson": "poisson"}
+#: the virtual tests a campaign can run at each design point (``design.tests``), each
+#: with the responses it gives (name -> run-file variable); the UCS test is always run
+TEST_RESPONSES = {
+    "ucs": {"ucs": "ucs_pa", "young": "young_pa", "poisson": "poisson"},
+    "bts": {"bts": "bts_pa"},
+}
+
+#: the test every campaign runs: its run files, specimens and dataset variables keep the
+#: names they had before a campaign could run other tests
+BASE_TEST = "ucs"
+
+#: the specimen shape of each test
+TEST_SHAPES = {"ucs": "cylinder", "bts": "disc"}
+
+#: every response a campaign can fit, by name, with the run-file variable holding each
+RESPONSES = {name: variable for responses in TEST_RESPONSES.values()
+             for name, variable in responses.items()}
+
+#: the test that measures each response
+TEST_OF = {name: test for test, responses in TEST_RESPONSES.items() for name in responses}
+
+
+def campaign_responses(tests):
+    """The responses a campaign running ``tests`` at every design point fits, in the
+    order of :data:`RESPONSES` (name -> run-file variable)."""
+    return {name: variable for name, variable in RESPONSES.items() if TEST_OF[name] in tests}
+
+
+def dataset_variable(test, name):
+    """Name in the campaign dataset of run-file variable ``name`` of a ``test`` run.
+
+    The base test's variables keep their names; another test's are prefixed with the
+    test's name unless they already carry it (``bts_pa``, but ``bts_steps``,
+    ``bts_status``), so the two tests' ``steps`` or ``status`` never collide.
+    """
+    if test == BASE_TEST or name.startswith(f"{test}_"):
+        return name
+    return f"{test}_{name}"
 
 #: the physics sections of a configuration (read by ``bpmpipe genesis`` and ``bpmpipe ucs``)
 PHYSICS_SECTIONS = ("bond", "contact", "material", "specimen", "test", "effect")
@@ -125,19 +164,25 @@ class CampaignLayout:
     def warmup(self):
         return self._path("warmup.json")
 
-    def specimen(self, seed):
-        return self._path("specimens", f"seed_{seed}.nc")
+    def specimen(self, seed, test=BASE_TEST):
+        """The specimen of a seed for ``test`` (a cylinder for UCS, a disc for BTS)."""
+        if TEST_SHAPES[test] == "cylinder":
+            return self._path("specimens", f"seed_{seed}.nc")
+        return self._path("specimens", f"{TEST_SHAPES[test]}_{seed}.nc")
 
     @property
     def runs_dir(self):
         return self._path("runs")
 
-    def run(self, run_id):
-        return self._path("runs", f"{run_id}.nc")
+    def run(self, run_id, test=BASE_TEST):
+        """Run file of a design run's ``test``."""
+        if test == BASE_TEST:
+            return self._path("runs", f"{run_id}.nc")
+        return self._path("runs", test, f"{run_id}.nc")
 
-    def failure(self, run_id):
+    def failure(self, run_id, test=BASE_TEST):
         """Failure record of the last attempt of a design run."""
-        return failure_record(self.run(run_id))
+        return failure_record(self.run(run_id, test))
 
     @property
     def dataset(self):
@@ -190,15 +235,18 @@ class CampaignLayout:
     def validation_dir(self):
         return self._path("validation")
 
-    def validation_run(self, seed):
-        return self._path("validation", f"s{seed}.nc")
+    def validation_run(self, seed, test=BASE_TEST):
+        """Run file of a validation seed's ``test`` at the pick."""
+        if test == BASE_TEST:
+            return self._path("validation", f"s{seed}.nc")
+        return self._path("validation", test, f"s{seed}.nc")
 
     def extreme_run(self, end, seed):
         """Validation run of the family's extreme member ``end`` (low/high) on a seed."""
         return self._path("validation", f"extreme_{end}_s{seed}.nc")
 
-    def validation_failure(self, seed):
-        return failure_record(self.validation_run(seed))
+    def validation_failure(self, seed, test=BASE_TEST):
+        return failure_record(self.validation_run(seed, test))
 
     @property
     def validation(self):

@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from bpmpipe.campaign.design import axial_distance_of, read_design
-from bpmpipe.campaign.layout import RESPONSES
+from bpmpipe.campaign.layout import BASE_TEST, RESPONSES, campaign_responses
 from bpmpipe.data.atomic import atomic_path, write_text_atomic
 from bpmpipe.errors import FileInputError, InputError
 from bpmpipe.rsm import calibrate, read_model
@@ -28,7 +28,8 @@ SEARCH_BOXES = ("factorial", "axial")
 MIN_POWERED_REPLICATES = 2
 
 #: units of the responses, for messages
-RESPONSE_UNITS = {"ucs": ("MPa", 1e-6), "young": ("GPa", 1e-9), "poisson": ("", 1.0)}
+RESPONSE_UNITS = {"ucs": ("MPa", 1e-6), "young": ("GPa", 1e-9), "poisson": ("", 1.0),
+                  "bts": ("MPa", 1e-6)}
 
 
 def optimize_campaign(model_paths, design_path, *, targets, weights=None, target_sd=None,
@@ -39,8 +40,8 @@ def optimize_campaign(model_paths, design_path, *, targets, weights=None, target
     Parameters
     ----------
     model_paths : Iterable[str]
-        The fitted surfaces (``models/<response>.json``), one per response of
-        :data:`RESPONSES`, in any order (each file names its response).
+        The fitted surfaces (``models/<response>.json``), one per response the campaign
+        fits (:func:`read_models`), in any order (each file names its response).
     design_path : str
         ``design.csv`` (its axial distance is the bound of the ``axial`` search box).
     targets : Mapping[str, float]
@@ -156,8 +157,9 @@ def extreme_settings(path, end):
 
 
 def read_models(model_paths):
-    """The response surfaces in ``model_paths`` by response, one per response of
-    :data:`RESPONSES` (:class:`InputError` otherwise)."""
+    """The response surfaces in ``model_paths`` by response, in the order of
+    :data:`RESPONSES`: one per response, each of a campaign's, and the UCS test's always
+    (:class:`InputError` otherwise)."""
     model_paths, models = list(model_paths), {}
     for path in model_paths:
         model = read_model(path)
@@ -165,10 +167,13 @@ def read_models(model_paths):
             raise InputError("models", str(path), f"one file per response; {model.response} "
                                                   "is given twice")
         models[model.response] = model
-    if set(models) != set(RESPONSES):
+    required = campaign_responses((BASE_TEST,))
+    if not set(required) <= set(models) <= set(RESPONSES):
         raise InputError("models", ", ".join(map(str, model_paths)),
-                         "one model file per response: " + ", ".join(RESPONSES))
-    return {response: models[response] for response in RESPONSES}
+                         "one model file per response: " + ", ".join(required)
+                         + ", and those of the other tests the campaign runs ("
+                         + ", ".join(sorted(set(RESPONSES) - set(required))) + ")")
+    return {response: models[response] for response in RESPONSES if response in models}
 
 
 def optimum_record(result, *, targets, weights, search):

@@ -37,17 +37,22 @@ from matplotlib.figure import Figure
 
 import bpmpipe
 from bpmpipe.campaign.collect import read_dataset
+from bpmpipe.campaign.config import campaign_tests
 from bpmpipe.campaign.design import factor_names, read_design
 from bpmpipe.campaign.layout import (
+    BASE_TEST,
     FIT_FIGURES,
     RESPONSES,
     SENSITIVITY_FIGURES,
+    TEST_RESPONSES,
     CampaignLayout,
+    campaign_responses,
 )
 from bpmpipe.campaign.optimize import read_optimum
 from bpmpipe.campaign.tracking import dataset_outcome, file_outcome, runs_frame
 from bpmpipe.data.atomic import write_text_atomic
 from bpmpipe.data.runfile import read_run
+from bpmpipe.data.yamlio import load_yaml
 from bpmpipe.errors import InputError
 from bpmpipe.params import SPECS
 from bpmpipe.specimen.io import load_specimen
@@ -173,7 +178,7 @@ def in_units(frame):
     return frame
 
 
-def report_inputs(layout, seeds):
+def report_inputs(layout, seeds, responses=None):
     """Every file the report of ``layout`` reads, by name (the report rule's inputs).
 
     Parameters
@@ -181,24 +186,28 @@ def report_inputs(layout, seeds):
     layout : CampaignLayout
     seeds : Sequence[int]
         The validation seeds (none when the targets were not reachable).
+    responses : Iterable[str], optional
+        The responses the campaign fits (``Campaign.responses``); default the UCS
+        test's.
 
     Returns
     -------
     dict
         Name -> path, or list of paths.
     """
+    responses = list(TEST_RESPONSES[BASE_TEST] if responses is None else responses)
     return {
         "record": layout.record,
         "design": layout.design,
         "dataset": layout.dataset,
         "fit": layout.fit_summary,
-        "fit_tables": [layout.fit_table(response, table) for response in RESPONSES
+        "fit_tables": [layout.fit_table(response, table) for response in responses
                        for table in REPORT_TABLES],
-        "fit_figures": [layout.fit_figure(response, figure) for response in RESPONSES
+        "fit_figures": [layout.fit_figure(response, figure) for response in responses
                         for figure in FIT_FIGURES],
         "sensitivity": layout.sensitivity_summary,
         "sensitivity_figures": [layout.sensitivity_figure(response, figure)
-                                for response in RESPONSES for figure in SENSITIVITY_FIGURES],
+                                for response in responses for figure in SENSITIVITY_FIGURES],
         "optimum": layout.optimum,
         "family": layout.family,
         "validation": layout.validation,
@@ -207,10 +216,17 @@ def report_inputs(layout, seeds):
     }
 
 
-def report_input_files(layout, seeds):
+def recorded_responses(layout):
+    """The responses the campaign of ``layout`` fits, from its recorded configuration
+    (``config/campaign.yaml``: ``design.tests``)."""
+    record = load_yaml(Path(layout.record)) if Path(layout.record).exists() else {}
+    return campaign_responses(campaign_tests((record or {}).get("design", {})))
+
+
+def report_input_files(layout, seeds, responses=None):
     """:func:`report_inputs` as one flat list of paths."""
     files = []
-    for value in report_inputs(layout, seeds).values():
+    for value in report_inputs(layout, seeds, responses).values():
         files += value if isinstance(value, list) else [value]
     return files
 
@@ -279,7 +295,7 @@ def build_report(layout, seeds):
         "<p>Axial stress against axial strain of every design run (colour: point "
         "type) and of the validation runs (black). Curves end where each test "
         "stopped.</p>"])
-    for response in RESPONSES:
+    for response in (r for r in RESPONSES if r in fit_summary):
         body += _section(f"response-{response}",
                          _response_section(response, layout, fit_summary[response],
                                            sensitivity[response]))

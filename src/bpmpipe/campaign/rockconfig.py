@@ -13,9 +13,11 @@ The bond friction angle and stiffness ratio keep the default ranges (they are no
 scaled by the targets).  Every other setting (design, fit, optimiser, validation,
 physics) is the default campaign's: the file is merged over ``config/config.yaml``.
 
-The lab data's UCS and E (with their sd) are the targets; every other feature they hold
-(Poisson's ratio, BTS, sigma_ci / UCS, the envelope's friction angle) is diagnostic:
-the split the gap diagnosis reads.
+The lab data's UCS and E (with their sd) are the targets by default (the seed method's);
+``targets`` adds Poisson's ratio or the BTS (the campaign then runs a Brazilian test per
+design point: ``design.tests``).  Every other feature the data hold (Poisson's ratio,
+BTS, sigma_ci / UCS, the envelope's friction angle) is diagnostic: the split the gap
+diagnosis reads.
 """
 
 import re
@@ -43,6 +45,12 @@ RELATIVE_HALF_WIDTH = {"strength": 0.43, "modulus": 1.0 / 3.0}
 #: the diagnostic features a lab data set can give (:func:`lab_features`)
 DIAGNOSTIC_FEATURES = ("poisson", "bts", "ci_ratio", "friction_angle")
 
+#: the targets every campaign fits (the seed method's)
+REQUIRED_TARGETS = ("ucs", "young")
+
+#: the features that may be targets besides those, each with the test measuring it
+OPTIONAL_TARGETS = {"poisson": "ucs", "bts": "bts"}
+
 #: the CI size's settings, config/ci.yaml's (a --configfile given on the command line
 #: replaces the profile's config/ci.yaml, so the rock's file carries them itself)
 CI_SETTINGS = textwrap.dedent("""\
@@ -64,15 +72,13 @@ CI_SETTINGS = textwrap.dedent("""\
 
 
 def lab_features(path):
-    """The targets (mean, sd) and the diagnostic features of a lab data set, SI units.
+    """The features of a lab data set, SI units, each with its sd where the data give one.
 
     Returns
     -------
-    targets : dict[str, tuple[float, float or None]]
-        ``ucs`` and ``young``.
-    diagnostic : dict[str, float]
-        ``poisson``, ``bts``, ``ci_ratio`` (sigma_ci / UCS), ``friction_angle`` (of the
-        Mohr-Coulomb envelope), whichever the data hold.
+    features : dict[str, tuple[float, float or None]]
+        ``ucs`` and ``young`` always; ``poisson``, ``bts``, ``ci_ratio`` (sigma_ci / UCS),
+        ``friction_angle`` (of the Mohr-Coulomb envelope), whichever the data hold.
     rock : str
 
     Raises
@@ -84,25 +90,28 @@ def lab_features(path):
     summary = summarize(data)
     stats = {(g["test"], g["quantity"]): g for g in summary["groups"]
              if g["confining_pa"] is None}
-    missing = [name for name in ("ucs", "young") if ("ucs", name) not in stats]
+    missing = [name for name in REQUIRED_TARGETS if ("ucs", name) not in stats]
     if missing:
         raise FileInputError("lab", path, "a UCS test giving " + " and ".join(missing)
                              + " (the targets of a campaign)")
-    targets = {name: (float(stats[("ucs", name)]["mean"]), stats[("ucs", name)]["sd"])
-               for name in ("ucs", "young")}
-    diagnostic = {}
+
+    def feature(key):
+        return float(stats[key]["mean"]), stats[key]["sd"]
+
+    features = {name: feature(("ucs", name)) for name in REQUIRED_TARGETS}
     if ("ucs", "poisson") in stats:
-        diagnostic["poisson"] = float(stats[("ucs", "poisson")]["mean"])
+        features["poisson"] = feature(("ucs", "poisson"))
     if ("bts", "bts") in stats:
-        diagnostic["bts"] = float(stats[("bts", "bts")]["mean"])
+        features["bts"] = feature(("bts", "bts"))
     if ("ucs", "sigma_ci") in stats:
-        diagnostic["ci_ratio"] = float(stats[("ucs", "sigma_ci")]["mean"]) / targets["ucs"][0]
+        features["ci_ratio"] = (float(stats[("ucs", "sigma_ci")]["mean"])
+                                / features["ucs"][0], None)
     if isinstance(summary["envelope"], dict):
-        diagnostic["friction_angle"] = float(summary["envelope"]["friction_angle_deg"])
-    return targets, diagnostic, data.rock
+        features["friction_angle"] = (float(summary["envelope"]["friction_angle_deg"]), None)
+    return features, data.rock
 
 
-def rock_config(lab_path, *, name=None, size="default", scaling=None):
+def rock_config(lab_path, *, name=None, size="default", scaling=None, targets=REQUIRED_TARGETS):
     """The text of a commented campaign config for the rock of ``lab_path``.
 
     Parameters
@@ -116,6 +125,9 @@ def rock_config(lab_path, *, name=None, size="default", scaling=None):
         Specimen size the scaling is for; ``ci`` also writes the CI size's settings.
     scaling : tuple[float, float], optional
         (k1, k2) instead of the measured :data:`SCALING` of ``size``.
+    targets : Iterable[str]
+        The features to fit: ``ucs`` and ``young``, and any of :data:`OPTIONAL_TARGETS`
+        the data hold (``bts`` adds a Brazilian test to every design run).
 
     Returns
     -------
@@ -128,12 +140,19 @@ def rock_config(lab_path, *, name=None, size="default", scaling=None):
     for label, k in (("k1", k1), ("k2", k2)):
         if not (isinstance(k, float | int) and k > 0):
             raise InputError(f"scaling {label}", k, "a number > 0")
-    targets, diagnostic, rock = lab_features(lab_path)
+    features, rock = lab_features(lab_path)
+    targets = list(dict.fromkeys([*REQUIRED_TARGETS, *targets]))
+    for target in targets:
+        if target not in (*REQUIRED_TARGETS, *OPTIONAL_TARGETS):
+            raise InputError("targets", target, "ucs, young and any of "
+                             + ", ".join(OPTIONAL_TARGETS))
+        if target not in features:
+            raise FileInputError("lab", lab_path, f"a {target} result (asked for as a target)")
+    tests = ["ucs"] + sorted({OPTIONAL_TARGETS.get(t, "ucs") for t in targets} - {"ucs"})
     name = name or _slug(rock) + ("_ci" if size == "ci" else "")
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
         raise InputError("name", name, "letters, digits, '_', '.', '-' (a folder name)")
-    ucs, ucs_sd = targets["ucs"]
-    young, young_sd = targets["young"]
+    ucs, young = features["ucs"][0], features["young"][0]
     strength, modulus = ucs / k1, young / k2
     s_half, m_half = RELATIVE_HALF_WIDTH["strength"], RELATIVE_HALF_WIDTH["modulus"]
     lines = [
@@ -153,19 +172,25 @@ def rock_config(lab_path, *, name=None, size="default", scaling=None):
         "# config/config.yaml, whose Lac du Bonnet values must not leak in.",
         f"campaign: {name}",
         "",
-        "# fitted by the calibration",
+        "# fitted by the calibration (SI units)",
         "targets:",
-        f"  ucs: {_number(ucs)}          # Pa",
-        f"  young: {_number(young)}        # Pa",
     ]
+    units = {"ucs": "Pa", "young": "Pa", "bts": "Pa", "poisson": "1"}
+    lines += [f"  {key}: {_number(features[key][0])}    # {units[key]}" for key in targets]
     lines += ["# lab standard deviations (null: not in the data; relative errors then)",
               "target_sd:"]
-    lines += [f"  {key}: {_number(sd) if sd else 'null'}"
-              for key, sd in (("ucs", ucs_sd), ("young", young_sd))]
+    lines += [f"  {key}: {_number(features[key][1]) if features[key][1] else 'null'}"
+              for key in targets]
     lines += ["# in the lab data, not fitted: compared by the gap diagnosis (SI units)",
               "diagnostic:"]
-    lines += [f"  {key}: {_number(diagnostic[key]) if key in diagnostic else 'null'}"
+    lines += [f"  {key}: null    # a target" if key in targets else
+              f"  {key}: {_number(features[key][0]) if key in features else 'null'}"
               for key in DIAGNOSTIC_FEATURES]
+    design_tests = (f"  # the tests of every design run and validation seed (the Brazilian "
+                    f"test measures BTS)\n  tests: [{', '.join(tests)}]\n"
+                    if tests != ["ucs"] else "")
+    if design_tests and size != "ci":
+        lines += ["", "design:", design_tests.rstrip("\n")]
     lines += [
         "",
         "factors:",
@@ -180,7 +205,9 @@ def rock_config(lab_path, *, name=None, size="default", scaling=None):
         "",
     ]
     text = "\n".join(lines)
-    return text + (CI_SETTINGS if size == "ci" else "")
+    if size != "ci":
+        return text
+    return text + CI_SETTINGS.replace("design:\n", "design:\n" + design_tests, 1)
 
 
 def write_rock_config(lab_path, out, *, force=False, **options):

@@ -1,4 +1,5 @@
-"""One virtual UCS test of a campaign: ``bpmpipe ucs`` with its outcome recorded.
+"""One virtual test of a campaign: ``bpmpipe ucs`` (or ``bpmpipe bts``) with its outcome
+recorded.
 
 A run ends in one of three ways, and the campaign treats them differently:
 
@@ -43,7 +44,7 @@ from bpmpipe.data.atomic import atomic_path, write_text_atomic
 from bpmpipe.data.netcdf import netcdf_attrs
 from bpmpipe.data.provenance import provenance
 from bpmpipe.data.runfile import RUN_FORMAT_VERSION, RUN_KIND
-from bpmpipe.errors import FileInputError, SimulationError
+from bpmpipe.errors import FileInputError, InputError, SimulationError
 from bpmpipe.params import load_config_sections, resolve
 
 #: lines of stderr kept in a failure record
@@ -79,8 +80,14 @@ def set_arguments(settings):
     return arguments
 
 
-def ucs_command(*, config, specimen, settings, out, ranks=1, launcher="mpiexec"):
-    """The command line of one virtual UCS test.
+#: the tests a campaign runs (:data:`bpmpipe.campaign.layout.TEST_RESPONSES`), each the
+#: ``bpmpipe`` subcommand of the same name
+CAMPAIGN_TESTS = ("ucs", "bts")
+
+
+def virtual_test_command(*, config, specimen, settings, out, ranks=1, launcher="mpiexec",
+                         test="ucs"):
+    """The command line of one virtual test (``bpmpipe ucs`` or ``bpmpipe bts``).
 
     Parameters
     ----------
@@ -96,8 +103,12 @@ def ucs_command(*, config, specimen, settings, out, ranks=1, launcher="mpiexec")
         MPI ranks; with more than one the command runs under ``launcher -n ranks``.
     launcher : str
         MPI launcher (``mpiexec``, or ``srun`` inside a SLURM allocation).
+    test : {"ucs", "bts"}
+        The virtual test (its specimen: a cylinder for UCS, a disc for BTS).
     """
-    command = [bpmpipe_executable(), "ucs", "--config", str(config), "--specimen",
+    if test not in CAMPAIGN_TESTS:
+        raise InputError("--test", test, "one of " + ", ".join(CAMPAIGN_TESTS))
+    command = [bpmpipe_executable(), test, "--config", str(config), "--specimen",
                str(specimen), *set_arguments(settings), "--out", str(out), "--json"]
     if ranks > 1:
         command = [launcher, "-n", str(ranks), *command]
@@ -109,13 +120,13 @@ def run_parameters_of(config, settings):
     return resolve(overrides=list(settings.items()), base=load_config_sections(config))
 
 
-def run_test(command, *, out, failure_record, params, seed, ranks, label):
+def run_test(command, *, out, failure_record, params, seed, ranks, label, test="ucs"):
     """Run one virtual test and record its outcome (see the module docstring).
 
     Parameters
     ----------
     command : list[str]
-        From :func:`ucs_command`.
+        From :func:`virtual_test_command`.
     out : str or Path
         The run file the command writes.
     failure_record : str or Path
@@ -126,6 +137,8 @@ def run_test(command, *, out, failure_record, params, seed, ranks, label):
         Packing seed and MPI ranks (provenance of a failure run file).
     label : str
         Run id for messages.
+    test : str
+        The test's name (recorded in a failure run file).
 
     Returns
     -------
@@ -168,13 +181,13 @@ def run_test(command, *, out, failure_record, params, seed, ranks, label):
     if code == SimulationError.exit_code:
         out.unlink(missing_ok=True)
         write_failed_run(out, params=params, seed=seed, ranks=ranks, exit_code=code,
-                         message=message or "simulation error (no message)")
+                         message=message or "simulation error (no message)", test=test)
         failure_record.unlink(missing_ok=True)
         print(f"bpmpipe simulate: {label} failed as a simulation (exit {code}): {message}; "
               f"recorded in {out}", file=sys.stderr)
         return 0
     if code == 0:
-        message = f"bpmpipe ucs exited 0 but wrote no run file {out}"
+        message = f"bpmpipe {test} exited 0 but wrote no run file {out}"
     exit_code = code if code > 0 else 128 - code if code < 0 else 1
     record_error(failure_record, label=label, command=command, exit_code=exit_code,
                  message=message or f"exit code {exit_code}", stderr_tail=list(tail))
@@ -193,7 +206,7 @@ def _pump(stream, sink, tail):
     stream.close()
 
 
-def write_failed_run(path, *, params, seed, ranks, exit_code, message):
+def write_failed_run(path, *, params, seed, ranks, exit_code, message, test="ucs"):
     """Write a failure run file: a run file with no data, saying why the run failed.
 
     It carries the attributes of a run file that identify the run (``parameters_json``,
@@ -201,7 +214,7 @@ def write_failed_run(path, *, params, seed, ranks, exit_code, message):
     plus ``status = "failed"``, ``exit_code`` and ``failure_message``.
     """
     attrs = {**netcdf_attrs(RUN_KIND, RUN_FORMAT_VERSION),
-             "test": "ucs", "status": "failed", "exit_code": int(exit_code),
+             "test": test, "status": "failed", "exit_code": int(exit_code),
              "failure_message": message, "parameters_json": json.dumps(params, sort_keys=True)}
     attrs.update({key: "null" if value is None else value for key, value in params.items()})
     attrs.update(provenance(params, seed=seed, ranks=ranks))

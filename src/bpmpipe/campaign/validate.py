@@ -1,6 +1,8 @@
 """Validation of the calibrated parameters: fresh runs at the optimum against the prediction.
 
-``validation.json`` holds, per response (``ucs``, ``young``, ``poisson``):
+``validation.json`` holds, per response the campaign fits (``ucs``, ``young``,
+``poisson``, and ``bts`` when its design runs have a Brazilian test, which each validation
+seed then has too):
 
 ``target``
     The lab value (None for a response without a target).
@@ -49,13 +51,14 @@ targets were not reachable there are no validation runs; ``validated`` is false 
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 from scipy import stats
 
 from bpmpipe.campaign.collect import STATUS_DONE
 from bpmpipe.campaign.fit import response_data
-from bpmpipe.campaign.layout import RESPONSES
+from bpmpipe.campaign.layout import BASE_TEST, RESPONSES, TEST_RESPONSES
 from bpmpipe.campaign.optimize import planned_extreme_runs, read_optimum
 from bpmpipe.data.runfile import read_run, run_parameters
 from bpmpipe.errors import InputError
@@ -75,8 +78,9 @@ def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEF
     ----------
     optimum_path : str
         ``optimum.json``.
-    runs : Mapping[int, str]
-        Validation seed -> run file.
+    runs : Mapping[int, str or Sequence[str]]
+        Validation seed -> its run file, or the run files of its tests (a UCS test and,
+        when the campaign runs it, a Brazilian test; each file names its test).
     tolerances : Mapping[str, float]
         Response name -> acceptance bound on |mean / target - 1|.
     models : Mapping[str, ResponseSurface], optional
@@ -108,27 +112,32 @@ def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEF
         return {"validated": False, "reason": optimum["message"], "widen": optimum["widen"],
                 "pick": optimum["pick"], "responses": {}}
     pick = optimum["pick"]["natural"]
-    observed = {response: {} for response in RESPONSES}
+    fitted = [response for response in RESPONSES if response in optimum["predictions"]]
+    observed = {response: {} for response in fitted}
     failed = []
-    for seed, path in sorted(runs.items()):
-        ds = read_run(path)
-        params = run_parameters(ds)
-        for name, value in pick.items():
-            if not math.isclose(float(params[name]), float(value), rel_tol=PARAMETER_RTOL):
-                raise InputError(f"validation run on seed {seed}", path,
-                                 f"a run at the pick; it has {name} = {params[name]!r}, the "
-                                 f"pick {value!r} (a stale file: delete it and rerun)")
-        if ds.attrs.get("status", STATUS_DONE) != STATUS_DONE:
-            failed.append({"seed": int(seed), "exit_code": int(ds.attrs.get("exit_code", -1)),
-                           "reason": str(ds.attrs.get("failure_message", ""))})
-            continue
-        for response, variable in RESPONSES.items():
-            value = float(ds[variable]) if variable in ds else math.nan
-            if math.isfinite(value):
-                observed[response][int(seed)] = value
+    for seed, paths in sorted(runs.items()):
+        for path in [paths] if isinstance(paths, str | Path) else paths:
+            ds = read_run(path)
+            params = run_parameters(ds)
+            test = str(ds.attrs.get("test", BASE_TEST))
+            for name, value in pick.items():
+                if not math.isclose(float(params[name]), float(value),
+                                    rel_tol=PARAMETER_RTOL):
+                    raise InputError(f"validation run on seed {seed}", path,
+                                     f"a run at the pick; it has {name} = {params[name]!r}, "
+                                     f"the pick {value!r} (a stale file: delete it and rerun)")
+            if ds.attrs.get("status", STATUS_DONE) != STATUS_DONE:
+                failed.append({"seed": int(seed), "test": test,
+                               "exit_code": int(ds.attrs.get("exit_code", -1)),
+                               "reason": str(ds.attrs.get("failure_message", ""))})
+                continue
+            for response, variable in TEST_RESPONSES.get(test, {}).items():
+                value = float(ds[variable]) if variable in ds else math.nan
+                if response in observed and math.isfinite(value):
+                    observed[response][int(seed)] = value
 
     responses = {}
-    for response in RESPONSES:
+    for response in fitted:
         prediction = optimum["predictions"][response]
         target = optimum["targets"].get(response)
         values = observed[response]
@@ -204,7 +213,7 @@ def _extremes(optimum_path, optimum, extreme_runs, pick_observed):
     members = {member["end"]: member for member in optimum.get("extremes", [])}
     out = {end: {"varied": member["varied"], "natural": member["natural"],
                  "predicted": member["predicted"],
-                 "observed": {response: {} for response in RESPONSES}}
+                 "observed": {response: {} for response in pick_observed}}
            for end, member in members.items() if any(e == end for e, _ in planned)}
     for (end, seed), path in zip(planned, extreme_runs, strict=True):
         ds = read_run(path)
@@ -216,9 +225,9 @@ def _extremes(optimum_path, optimum, extreme_runs, pick_observed):
                                  f"the member {value!r} (a stale file: delete it and rerun)")
         if ds.attrs.get("status", STATUS_DONE) != STATUS_DONE:
             continue
-        for response, variable in RESPONSES.items():
+        for response, variable in TEST_RESPONSES[BASE_TEST].items():
             value = float(ds[variable]) if variable in ds else math.nan
-            if math.isfinite(value):
+            if response in pick_observed and math.isfinite(value):
                 out[end]["observed"][response][str(seed)] = value
     for entry in out.values():
         entry["mean"], entry["difference_to_pick"] = {}, {}

@@ -87,8 +87,9 @@ def register(subparsers):
 
     p = subparsers.add_parser(
         "simulate", formatter_class=raw,
-        help="one virtual UCS test of a campaign, its outcome recorded",
-        description="Run `bpmpipe ucs` (under MPI_LAUNCHER -n RANKS when RANKS > 1) and "
+        help="one virtual test of a campaign (UCS or BTS), its outcome recorded",
+        description="Run `bpmpipe ucs` or `bpmpipe bts` (under MPI_LAUNCHER -n RANKS when "
+                    "RANKS > 1) and "
                     "record the outcome: a run file when done; a failure run file (status "
                     "failed, exit code, message) when the simulation fails (exit 3), so the "
                     "campaign goes on; otherwise <out>.failed.json and a non-zero exit, so "
@@ -107,6 +108,8 @@ def register(subparsers):
     p.add_argument("--mpi-launcher", default="mpiexec", metavar="CMD",
                    help="MPI launcher used when RANKS > 1 (default mpiexec)")
     p.add_argument("--label", metavar="TEXT", help="run id for messages (default: file name)")
+    p.add_argument("--test", choices=("ucs", "bts"), default="ucs",
+                   help="the virtual test (default ucs; bts needs a disc specimen)")
     p.set_defaults(func=cmd_simulate)
 
     p = command("collect", "gather the design runs into one dataset (campaign.nc)",
@@ -115,6 +118,9 @@ def register(subparsers):
     p.add_argument("--runs", required=True, nargs="+", metavar="FILE",
                    help="the run file of every design run (runs/<run id>.nc; a failed "
                         "simulation's failure run file counts)")
+    p.add_argument("--bts-runs", nargs="+", default=[], metavar="FILE",
+                   help="the Brazilian test of every design run (runs/bts/<run id>.nc), "
+                        "when the campaign runs one (design.tests)")
     p.add_argument("--out", required=True, metavar="FILE", help="dataset to write "
                    "(<campaign>/campaign.nc; the campaign is named after its folder)")
     p.add_argument("--strain-points", type=int, default=201, metavar="N",
@@ -199,6 +205,9 @@ def register(subparsers):
                         "reachable)")
     p.add_argument("--runs", nargs="*", default=[], metavar="FILE",
                    help="the validation run of each seed of --seeds, in the same order")
+    p.add_argument("--bts-runs", nargs="*", default=[], metavar="FILE",
+                   help="the Brazilian test of each seed of --seeds, in the same order, when "
+                        "the campaign runs one (design.tests)")
     p.add_argument("--dataset", metavar="FILE",
                    help="campaign dataset (campaign.nc): refit the surfaces with the "
                         "validation runs added")
@@ -240,8 +249,10 @@ def register(subparsers):
                             "config/config.yaml) whose factor ranges are centred on the lab "
                             "targets by the model's measured scaling (UCS ~ k1 sigma_c, "
                             "E ~ k2 E_bar; bpmpipe.campaign.rockconfig).  UCS and E are the "
-                            "targets; every other lab feature is diagnostic.  Run it with "
-                            "`python -m bpmpipe.campaign run --configfile OUT`.")
+                            "targets (--targets adds poisson or bts; bts adds a Brazilian "
+                            "test to every design run); every other lab feature is "
+                            "diagnostic.  Run it with `python -m bpmpipe.campaign run "
+                            "--configfile OUT`.")
     p.add_argument("--lab", required=True, metavar="FILE",
                    help="lab data set (format bpmpipe-lab/1, e.g. config/lab/lac_du_bonnet.yaml)")
     p.add_argument("--out", required=True, metavar="FILE", help="campaign config to write")
@@ -251,6 +262,10 @@ def register(subparsers):
                         "(run with --workflow-profile profiles/ci)")
     p.add_argument("--scaling", type=_scaling, metavar="K1,K2",
                    help="UCS/sigma_c and E/E_bar instead of the measured ones of --size")
+    p.add_argument("--targets", type=lambda text: [t for t in text.split(",") if t],
+                   default=["ucs", "young"], metavar="NAMES",
+                   help="comma-separated features to fit (default ucs,young; may add poisson "
+                        "and bts)")
     p.add_argument("--force", action="store_true", help="overwrite OUT")
 
     p = command("run", "run the campaign (Snakemake), one at a time in this folder",
@@ -292,19 +307,20 @@ def cmd_design(args):
 
 
 def cmd_simulate(args):
-    """One virtual UCS test with its outcome recorded."""
-    from bpmpipe.campaign.simulate import run_parameters_of, run_test, ucs_command
+    """One virtual test with its outcome recorded."""
+    from bpmpipe.campaign.simulate import run_parameters_of, run_test, virtual_test_command
 
     if args.ranks < 1:
         raise InputError("--ranks", args.ranks, "a whole number >= 1")
     settings = dict(args.set)
     settings["specimen.seed"] = args.seed
     params = run_parameters_of(args.config, settings)
-    command = ucs_command(config=args.config, specimen=args.specimen, settings=settings,
-                          out=args.out, ranks=args.ranks, launcher=args.mpi_launcher)
+    command = virtual_test_command(config=args.config, specimen=args.specimen,
+                                   settings=settings, out=args.out, ranks=args.ranks,
+                                   launcher=args.mpi_launcher, test=args.test)
     return run_test(command, out=args.out, failure_record=failure_record(args.out),
                     params=params, seed=args.seed, ranks=args.ranks,
-                    label=args.label or Path(args.out).stem)
+                    label=args.label or Path(args.out).stem, test=args.test)
 
 
 def cmd_collect(args):
@@ -313,15 +329,21 @@ def cmd_collect(args):
     from bpmpipe.campaign.design import read_design
 
     design = read_design(args.design)
-    paths = {}
-    for path in args.runs:
-        run_id = Path(path).stem
-        if run_id in paths or run_id not in set(design["run_id"]):
-            raise InputError("--runs", path, "one run file per design run, named "
-                             "<run id>.nc (a run id of the design, once)")
-        paths[run_id] = path
-    dataset = collect_runs(design, paths, campaign=Path(args.out).absolute().parent.name,
-                           strain_points=args.strain_points)
+
+    def by_run_id(option, files):
+        paths = {}
+        for path in files:
+            run_id = Path(path).stem
+            if run_id in paths or run_id not in set(design["run_id"]):
+                raise InputError(option, path, "one run file per design run, named "
+                                 "<run id>.nc (a run id of the design, once)")
+            paths[run_id] = path
+        return paths
+
+    test_runs = {"bts": by_run_id("--bts-runs", args.bts_runs)} if args.bts_runs else {}
+    dataset = collect_runs(design, by_run_id("--runs", args.runs),
+                           campaign=Path(args.out).absolute().parent.name,
+                           strain_points=args.strain_points, test_runs=test_runs)
     write_dataset(dataset, args.out)
     failed = int((dataset["status"] != "done").sum())
     print(f"collect: {dataset.sizes['run']} runs ({failed} failed) -> {args.out}",
@@ -402,7 +424,12 @@ def cmd_validate(args):
     if len(args.runs) != len(args.seeds) or len(set(args.seeds)) != len(args.seeds):
         raise InputError("--runs", " ".join(args.runs),
                          f"one run file per seed of --seeds ({len(args.seeds)} distinct)")
-    runs = dict(zip(args.seeds, args.runs, strict=True))
+    if args.bts_runs and len(args.bts_runs) != len(args.seeds):
+        raise InputError("--bts-runs", " ".join(args.bts_runs),
+                         f"one Brazilian run file per seed of --seeds ({len(args.seeds)})")
+    runs = {seed: [path] for seed, path in zip(args.seeds, args.runs, strict=True)}
+    for seed, path in zip(args.seeds, args.bts_runs, strict=False):
+        runs[seed].append(path)
     models = read_models(args.models)
     dataset = None
     if args.dataset:
@@ -426,10 +453,10 @@ def cmd_validate(args):
 
 def cmd_report(args):
     """Write ``report.html``."""
-    from bpmpipe.campaign.report import report_input_files, write_report
+    from bpmpipe.campaign.report import recorded_responses, report_input_files, write_report
 
     layout = CampaignLayout.containing(args.out, "report")
-    expected = report_input_files(layout, args.seeds)
+    expected = report_input_files(layout, args.seeds, recorded_responses(layout))
     given = {str(Path(path)) for path in args.inputs}
     if given != {str(Path(path)) for path in expected}:
         missing = sorted(set(map(str, expected)) - given)
@@ -446,7 +473,7 @@ def cmd_init(args):
     from bpmpipe.campaign.rockconfig import write_rock_config
 
     write_rock_config(args.lab, args.out, force=args.force, name=args.name, size=args.size,
-                      scaling=args.scaling)
+                      scaling=args.scaling, targets=args.targets)
     print(f"init: campaign config -> {args.out}; run it with "
           f"`python -m bpmpipe.campaign run --configfile {args.out}`"
           + (" --workflow-profile profiles/ci" if args.size == "ci" else ""), file=sys.stderr)
