@@ -29,6 +29,7 @@ from bpmpipe.campaign.config import ConfigError, validate_config
 from bpmpipe.campaign.layout import (
     FIT_FIGURES,
     FIT_TABLES,
+    OTHER_TESTS,
     SENSITIVITY_FIGURES,
     CampaignLayout,
 )

@@ -58,9 +58,17 @@ def campaign_config(default_config, **targets):
     return validate_config(config, SCHEMA)
 
 
+def sigma1_truth(coded):
+    """Peak axial stress [Pa] of the triaxial test at sigma_3 = 10 MPa: the UCS plus a
+    strengthening that rises with the friction angle (Mohr-Coulomb, k = 3 to 5)."""
+    x = np.atleast_2d(coded)
+    return truth(x)[0] + 1.0e7 * (4.0 + 1.0 * x[:, 3])
+
+
 def write_synthetic_run(path, campaign, settings, seed, rng, test="ucs"):
     """A run file at natural ``settings`` on packing ``seed``, responses from :func:`truth`
-    (a UCS test) or :func:`bts_truth` (``test="bts"``)."""
+    (a UCS test), :func:`bts_truth` (``test="bts"``) or :func:`sigma1_truth`
+    (``test="triaxial"``)."""
     levels = campaign_levels(campaign)
     coded = np.array([to_coded(settings[name], *levels[name]) for name in campaign.factors])
     if test == "bts":
@@ -81,11 +89,17 @@ def write_synthetic_run(path, campaign, settings, seed, rng, test="ucs"):
                  "poisson": poisson, "strain_at_peak": peak, "breaks_tension": 10,
                  "breaks_shear": 3, "particles": 500, "bonds": 1100, "steps": 1000,
                  "wall_s": 1.5, "timestep_s": 1e-7, "toe_fraction": 0.0}
+    if test == "triaxial":
+        sigma1 = float(sigma1_truth(coded)[0]) * (1.0 + NOISE * rng.standard_normal())
+        responses = {key: value for key, value in responses.items() if key != "ucs_pa"}
+        responses |= {"confining_pa": 1.0e7, "sigma1_peak_pa": sigma1,
+                      "deviator_peak_pa": sigma1 - 1.0e7, "steps": 1200}
     breaks = {"step": np.zeros(0, dtype=np.int64), "mode": np.zeros(0, dtype=np.int8),
               "gid_a": np.zeros(0, dtype=np.int64), "gid_b": np.zeros(0, dtype=np.int64),
               "position": np.zeros((0, 3))}
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
     write_run(path, curves=curves, responses=responses, params=params,
-              provenance=provenance(params, seed=seed), breaks=breaks)
+              provenance=provenance(params, seed=seed), breaks=breaks, test=test)
 
 
 def write_synthetic_bts_run(path, campaign, settings, seed, rng, coded):
@@ -139,6 +153,9 @@ def write_synthetic_campaign(root, campaign, *, failed_run=None, seed=7, failed_
         else:
             write_synthetic_run(layout.run(row["run_id"]), campaign, settings,
                                 int(row["seed"]), rng)
+        if "triaxial" in campaign.tests:
+            write_synthetic_run(layout.run(row["run_id"], "triaxial"), campaign, settings,
+                                int(row["seed"]), rng, test="triaxial")
         if "bts" not in campaign.tests:
             continue
         if row["run_id"] == failed_bts_run:

@@ -184,8 +184,8 @@ def test_a_target_of_a_test_the_design_does_not_run_names_the_test_to_add(defaul
 @pytest.mark.parametrize(("change", "message"), [
     ({"design": {"tests": ["bts"]}},
      "design.tests = ['bts']: must include ucs (every campaign runs the UCS test"),
-    ({"design": {"tests": ["ucs", "triaxial"]}},
-     "design.tests.1 = 'triaxial': one of ucs, bts"),
+    ({"design": {"tests": ["ucs", "envelope"]}},
+     "design.tests.1 = 'envelope': one of ucs, bts, triaxial"),
     ({"fit": {"transform": {"bts": "log"}}},
      "fit.transform.bts: for a response this campaign does not fit (design.tests = ['ucs'])"),
     ({"validation": {"tolerance": {"bts": 0.2}}},

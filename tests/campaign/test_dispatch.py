@@ -75,22 +75,24 @@ def jobs_of(dry_run_output, rule):
             if re.search(rf"^(?:local)?rule {rule}:", job, re.MULTILINE)]
 
 
-def test_a_brazilian_test_per_design_run_is_one_job_each_on_the_seeds_disc(workflow_copy):
-    with_bts = workflow_copy / "with_bts.yaml"
-    with_bts.write_text(yaml.safe_dump({"design": {"tests": ["ucs", "bts"]}}))
-    result = snakemake(workflow_copy, str(with_bts), "-n", "-p")
+def test_each_other_test_is_one_job_per_design_run_on_its_seeds_specimen(workflow_copy):
+    other_tests = workflow_copy / "other_tests.yaml"
+    other_tests.write_text(yaml.safe_dump({"design": {"tests": ["ucs", "bts", "triaxial"]}}))
+    result = snakemake(workflow_copy, str(other_tests), "-n", "-p")
     assert result.returncode == 0, result.stderr[-2000:]
     output = result.stdout + result.stderr
-    design, brazilian = jobs_of(output, "simulate"), jobs_of(output, "simulate_bts")
-    assert len(brazilian) == len(design) == 29
+    design, others = jobs_of(output, "simulate"), jobs_of(output, "simulate_other_test")
+    assert len(design) == 29 and len(others) == 2 * 29
     discs = jobs_of(output, "disc_specimen")
     assert len(discs) == 3 and all("--set specimen.shape=disc" in job for job in discs)
-    for job in brazilian:
-        run_id = re.search(r"runs/bts/(\w+)\.nc", job).group(1)
-        assert "simulate --test bts" in job and f"--label {run_id}-bts" in job
-        assert re.search(r"--specimen results/ci/specimens/disc_\d+\.nc", job)
+    specimen_of = {"bts": r"specimens/disc_\d+\.nc", "triaxial": r"specimens/seed_\d+\.nc"}
+    for job in others:
+        test, run_id = re.search(r"runs/(bts|triaxial)/(\w+)\.nc", job).groups()
+        assert f"simulate --test {test}" in job and f"--label {run_id}-{test}" in job
+        assert re.search(rf"--specimen results/ci/{specimen_of[test]}", job)
     (collect,) = jobs_of(output, "collect")
     assert "--bts-runs results/ci/runs/bts/f01.nc" in collect
+    assert "--triaxial-runs results/ci/runs/triaxial/f01.nc" in collect
 
 
 def test_a_ucs_only_campaign_keeps_its_commands(workflow_copy):
@@ -99,7 +101,7 @@ def test_a_ucs_only_campaign_keeps_its_commands(workflow_copy):
     result = snakemake(workflow_copy, "-n", "-p")
     assert result.returncode == 0, result.stderr[-2000:]
     output = result.stdout + result.stderr
-    assert not jobs_of(output, "simulate_bts") and not jobs_of(output, "disc_specimen")
+    assert not jobs_of(output, "simulate_other_test") and not jobs_of(output, "disc_specimen")
     (collect,) = jobs_of(output, "collect")
     assert re.search(r"collect --design \S+ --runs [^\n]* --out results/ci/campaign\.nc",
                      collect) and "bts" not in collect

@@ -126,3 +126,35 @@ def test_init_refuses_a_target_the_lab_data_lack_or_no_test_measures(tmp_path, f
                  "--targets", "ucs,young,friction_angle"]) == 2
     assert "targets = 'friction_angle'" in capsys.readouterr().err
     assert not out.exists()
+
+
+#: the far rock with two triaxial tests at 5 MPa and one at 10 MPa
+FAR_ROCK_TRIAXIAL = FAR_ROCK + """\
+  - id: far-tx5a
+    test: triaxial
+    confining: 5
+    results: {sigma1: 52}
+  - id: far-tx5b
+    test: triaxial
+    confining: 5
+    results: {sigma1: 56}
+  - id: far-tx10
+    test: triaxial
+    confining: 10
+    results: {sigma1: 75}
+"""
+
+
+@pytest.mark.parametrize("size", sorted(SCALING))
+def test_the_triaxial_peak_as_a_target_sets_the_labs_confining_stress(tmp_path,
+                                                                      default_config, size):
+    path = tmp_path / "far_triaxial.yaml"
+    path.write_text(FAR_ROCK_TRIAXIAL)
+    text = rock_config(path, size=size, targets=["sigma1"])
+    campaign = merged(text, default_config)
+    # the confining stress with most specimens: 5 MPa (mean of 52 and 56 MPa)
+    assert campaign.targets == pytest.approx({"ucs": 3.0e7, "young": 8.0e9, "sigma1": 5.4e7})
+    assert campaign.tests == ("ucs", "triaxial")
+    assert campaign.physics["test.confining_stress"] == 5.0e6
+    if size == "ci":  # one test section: the CI settings' and the confining stress
+        assert campaign.physics["test.relax_steps"] == 1000

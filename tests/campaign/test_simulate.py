@@ -131,9 +131,13 @@ def test_virtual_test_command_runs_the_named_test_and_refuses_others():
     brazilian = virtual_test_command(config="p.yaml", specimen="d.nc", settings={},
                                      out="r.nc", test="bts")
     assert brazilian[1:3] == ["bts", "--config"]
-    with pytest.raises(InputError, match="--test = 'triaxial' is not allowed: one of ucs, bts"):
+    triaxial = virtual_test_command(config="p.yaml", specimen="s.nc", settings={},
+                                    out="r.nc", test="triaxial")
+    assert triaxial[1:3] == ["triaxial", "--config"]
+    with pytest.raises(InputError,
+                       match="--test = 'envelope' is not allowed: one of ucs, bts, triaxial"):
         virtual_test_command(config="p.yaml", specimen="s.nc", settings={}, out="r.nc",
-                             test="triaxial")
+                             test="envelope")
 
 
 def test_set_arguments_are_exact():

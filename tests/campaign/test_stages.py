@@ -58,10 +58,10 @@ def run_stages(layout, campaign, targets):
     design = read_design(layout.design)
     runs = [layout.run(run_id) for run_id in design["run_id"]]
     models = [layout.model(response) for response in campaign.responses]
-    brazilian = "bts" in campaign.tests
-    bts_runs = ["--bts-runs", *[layout.run(run_id, "bts") for run_id in design["run_id"]]]
-    assert main(["collect", "--design", layout.design, "--runs", *runs,
-                 *(bts_runs if brazilian else []), "--out", layout.dataset]) == 0
+    other_runs = [argument for test in campaign.other_tests for argument in
+                  (f"--{test}-runs", *[layout.run(run_id, test) for run_id in design["run_id"]])]
+    assert main(["collect", "--design", layout.design, "--runs", *runs, *other_runs,
+                 "--out", layout.dataset]) == 0
     assert main(["fit", "--dataset", layout.dataset, "--summary", layout.fit_summary,
                  "--transform", "ucs=none"]) == 0
     assert main(["sensitivity", "--dataset", layout.dataset,
@@ -82,9 +82,9 @@ def run_stages(layout, campaign, targets):
     rng = np.random.default_rng(11)
     for seed in seeds:
         write_synthetic_run(layout.validation_run(seed), campaign, settings, seed, rng)
-        if brazilian:
-            write_synthetic_run(layout.validation_run(seed, "bts"), campaign, settings, seed,
-                                rng, test="bts")
+        for test in campaign.other_tests:
+            write_synthetic_run(layout.validation_run(seed, test), campaign, settings, seed,
+                                rng, test=test)
     extremes = planned_extreme_runs(layout.optimum)
     for end, seed in extremes:
         write_synthetic_run(layout.extreme_run(end, seed), campaign,
@@ -92,8 +92,8 @@ def run_stages(layout, campaign, targets):
     assert main(["validate", "--optimum", layout.optimum, "--models", *models,
                  "--seeds", *map(str, seeds), "--runs",
                  *[layout.validation_run(s) for s in seeds],
-                 *(["--bts-runs", *[layout.validation_run(s, "bts") for s in seeds]]
-                   if brazilian else []),
+                 *[argument for test in campaign.other_tests for argument in
+                   (f"--{test}-runs", *[layout.validation_run(s, test) for s in seeds])],
                  "--extreme-runs", *[layout.extreme_run(e, s) for e, s in extremes],
                  "--dataset", layout.dataset, "--out", layout.validation,
                  *[f"--tolerance={k}={v!r}" for k, v in campaign.validation["tolerance"].items()
@@ -123,13 +123,14 @@ def unreachable(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def brazilian(tmp_path_factory):
-    """The synthetic campaign with a Brazilian test per design run and BTS a third target;
-    one design run's Brazilian test failed as a simulation (its UCS test did not)."""
+    """The synthetic campaign with a Brazilian and a triaxial test per design run, BTS and
+    the triaxial peak two more targets; one design run's Brazilian test failed as a
+    simulation (its UCS test did not)."""
     config = yaml.safe_load(DEFAULT_CONFIG.read_text())
-    config["design"]["tests"] = ["ucs", "bts"]
-    config["target_sd"]["bts"] = 1.3e6
+    config["design"]["tests"] = ["ucs", "bts", "triaxial"]
+    config["target_sd"] |= {"bts": 1.3e6, "sigma1": 2.2e7}
     del config["diagnostic"]["bts"]
-    campaign = campaign_config(config, bts=9.3e6)
+    campaign = campaign_config(config, bts=9.3e6, sigma1=2.4e8)
     layout = write_synthetic_campaign(tmp_path_factory.mktemp("brazilian") / "synthetic",
                                       campaign, failed_bts_run="a05")
     run_stages(layout, campaign, campaign.targets)
@@ -139,7 +140,10 @@ def brazilian(tmp_path_factory):
 def test_a_brazilian_test_per_design_run_is_collected_beside_the_ucs_test(brazilian):
     _, layout = brazilian
     dataset = read_dataset(layout.dataset)
-    assert json.loads(dataset.attrs["tests_json"]) == ["ucs", "bts"]
+    assert json.loads(dataset.attrs["tests_json"]) == ["ucs", "bts", "triaxial"]
+    assert np.all(dataset["triaxial_status"] == "done")
+    assert np.all(dataset["triaxial_confining_pa"] == 1.0e7)
+    assert np.all(dataset["triaxial_sigma1_peak_pa"] > dataset["ucs_pa"])
     a05 = dataset.sel(run="a05")
     assert str(a05["status"].item()) == "done" and math.isfinite(float(a05["ucs_pa"]))
     assert str(a05["bts_status"].item()) == "failed"
@@ -153,7 +157,7 @@ def test_a_brazilian_test_per_design_run_is_collected_beside_the_ucs_test(brazil
 def test_the_brazilian_test_is_fitted_and_its_failed_run_left_out_of_its_fit_only(brazilian):
     _, layout = brazilian
     summary = json.loads(Path(layout.fit_summary).read_text())
-    assert list(summary) == ["ucs", "young", "poisson", "bts"]
+    assert list(summary) == ["ucs", "young", "poisson", "bts", "sigma1"]
     assert summary["ucs"]["excluded_runs"] == []
     assert summary["bts"]["excluded_runs"] == [
         {"run": "a05", "reason": "bts run failed: simulation failed: the disc split at the "
@@ -163,11 +167,12 @@ def test_the_brazilian_test_is_fitted_and_its_failed_run_left_out_of_its_fit_onl
     assert read_model(layout.model("bts")).response == "bts"
 
 
-def test_bts_as_a_third_target_is_hit_and_validated(brazilian):
+def test_bts_and_the_triaxial_peak_as_targets_are_hit_and_validated(brazilian):
     campaign, layout = brazilian
     optimum = json.loads(Path(layout.optimum).read_text())
     assert optimum["reachable"], optimum["message"]
-    assert optimum["split"]["targets"] == {"ucs": 2.0e8, "young": 6.9e10, "bts": 9.3e6}
+    assert optimum["split"]["targets"] == {"ucs": 2.0e8, "young": 6.9e10, "bts": 9.3e6,
+                                           "sigma1": 2.4e8}
     for response, target in campaign.targets.items():
         assert optimum["predictions"][response]["mean"] == pytest.approx(target, rel=1e-3)
     validation = json.loads(Path(layout.validation).read_text())
@@ -175,10 +180,13 @@ def test_bts_as_a_third_target_is_hit_and_validated(brazilian):
     assert list(bts["observed"]) == [str(s) for s in validation["seeds"]]
     assert bts["tolerance"] == 0.10 and bts["equivalence"] is not None
     assert bts["relative_error"] == pytest.approx(bts["mean"] / 9.3e6 - 1.0)
+    sigma1 = validation["responses"]["sigma1"]
+    assert sigma1["tolerance"] == 0.05 and sigma1["equivalent"] is not None
+    assert len(sigma1["observed"]) == len(validation["seeds"])
     for member in validation["extremes"].values():  # the extremes run the UCS test only
         assert member["observed"]["bts"] == {} and member["mean"]["bts"] is None
     page = Path(layout.report).read_text()
-    assert "<section id='response-bts'>" in page
+    assert "<section id='response-bts'>" in page and "<section id='response-sigma1'>" in page
 
 
 def test_collect_refuses_a_run_file_of_the_wrong_test(brazilian, tmp_path, capsys):

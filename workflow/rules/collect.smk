@@ -1,5 +1,5 @@
 # All design runs in one dataset (dimension `run`; curves on a common strain grid), with
-# each run's Brazilian test when design.tests has one.
+# each run's other tests of design.tests (bts, triaxial).
 #
 # It reads exactly the run file of every design run: a run that failed as a simulation
 # has a failure run file (the job succeeded, see simulate.smk), so it is collected as
@@ -12,12 +12,15 @@ rule collect:
     input:
         design=L.design,
         runs=[L.run(run_id) for run_id in RUN_IDS],
-        bts_runs=[L.run(run_id, "bts") for run_id in RUN_IDS if "bts" in CAMPAIGN.tests],
+        **{
+            f"{test}_runs": [L.run(run_id, test) for run_id in RUN_IDS]
+            for test in CAMPAIGN.other_tests
+        },
     output:
         L.dataset,
     log:
         L.log("collect"),
     shell:
         "python -m bpmpipe.campaign collect --design {input.design} --runs {input.runs}"
-        + with_tests(" --bts-runs {input.bts_runs}")
+        + other_test_options()
         + " --out {output} > {log} 2>&1"

@@ -19,11 +19,18 @@ def as_json(mapping):
     return json.dumps(mapping, sort_keys=True)
 
 
-def with_tests(arguments):
-    """``arguments`` for a campaign with a Brazilian test, else nothing: the shell command
-    of a UCS-only campaign stays the text it was before campaigns could run other tests,
-    so its finished jobs do not look changed."""
-    return arguments if "bts" in CAMPAIGN.tests else ""
+def other_test_options():
+    """`` --<test>-runs {input.<test>_runs}`` for each test of design.tests besides UCS:
+    nothing for a UCS-only campaign, whose shell commands so stay the text they were
+    before campaigns could run other tests (its finished jobs do not look changed)."""
+    return "".join(f" --{test}-runs {{input.{test}_runs}}" for test in CAMPAIGN.other_tests)
+
+
+def planned_validation_runs(test):
+    """Input function: the ``test`` run of every validation seed of the plan."""
+    return lambda wildcards: [
+        L.validation_run(seed, test) for seed in planned_validation_seeds(wildcards)
+    ]
 
 
 def design_run_settings(wildcards):

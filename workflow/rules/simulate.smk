@@ -38,16 +38,19 @@ rule simulate:
         " --mpi-launcher {params.launcher} --label {wildcards.run_id} > {log} 2>&1"
 
 
-# The Brazilian test of a design point, on the disc of its seed (campaigns with bts in
-# design.tests); recorded like the UCS test (a simulation failure is a result).
+# The design point's other tests of design.tests (bts: the Brazilian test on the disc of
+# its seed; triaxial: at test.confining_stress on its cylinder), recorded like the UCS
+# test (a simulation failure is a result).
 # lint: software is the bpmpipe environment (common.smk)
-rule simulate_bts:
+rule simulate_other_test:
     input:
         config=L.physics,
-        specimen=lambda wildcards: L.specimen(SEED_OF[wildcards.run_id], "bts"),
+        specimen=lambda wildcards: L.specimen(SEED_OF[wildcards.run_id], wildcards.test),
         warm=ancient(L.warmup),
     output:
-        L.run("{run_id}", "bts"),
+        L.run("{run_id}", "{test}"),
+    wildcard_constraints:
+        test="|".join(OTHER_TESTS),
     params:
         settings=design_run_settings,
         seed=lambda wildcards: SEED_OF[wildcards.run_id],
@@ -56,9 +59,9 @@ rule simulate_bts:
     resources:
         **MPI_JOB,
     log:
-        L.log("simulate", "bts", "{run_id}"),
+        L.log("simulate", "{test}", "{run_id}"),
     shell:
-        "python -m bpmpipe.campaign simulate --test bts --config {input.config}"
+        "python -m bpmpipe.campaign simulate --test {wildcards.test} --config {input.config}"
         " --specimen {input.specimen} --seed {params.seed} {params.settings} --out {output}"
         " --ranks {resources.tasks} --mpi-launcher {params.launcher}"
-        " --label {wildcards.run_id}-bts > {log} 2>&1"
+        " --label {wildcards.run_id}-{wildcards.test} > {log} 2>&1"

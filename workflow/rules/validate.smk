@@ -1,4 +1,4 @@
-# Validation: fresh UCS tests (and Brazilian tests, with bts in design.tests) at the pick
+# Validation: fresh UCS tests (and design.tests' other tests) at the pick
 # on the seeds of optimum.json's validation_plan
 # (as many as the equivalence test's power needs, from the seeds reserved by the config),
 # and at the two extremes of the solution family on the first of them; compared with the
@@ -30,17 +30,19 @@ rule validation_run:
         " --label validation-s{wildcards.seed} > {log} 2>&1"
 
 
-# The Brazilian test at the pick on each validation seed's disc (campaigns with bts in
-# design.tests; the family's extremes run the UCS test only).
+# The other tests of design.tests at the pick on each validation seed (the family's
+# extremes run the UCS test only).
 # lint: software is the bpmpipe environment (common.smk)
-rule validation_bts_run:
+rule validation_other_test_run:
     input:
         optimum=L.optimum,
         config=L.physics,
-        specimen=L.specimen("{seed}", "bts"),
+        specimen=lambda wildcards: L.specimen(wildcards.seed, wildcards.test),
         warm=ancient(L.warmup),
     output:
-        L.validation_run("{seed}", "bts"),
+        L.validation_run("{seed}", "{test}"),
+    wildcard_constraints:
+        test="|".join(OTHER_TESTS),
     params:
         settings=lambda wildcards, input: quoted(set_arguments(validation_settings(input.optimum))),
         launcher=MPI_LAUNCHER,
@@ -48,12 +50,12 @@ rule validation_bts_run:
     resources:
         **MPI_JOB,
     log:
-        L.log("validation", "bts_s{seed}"),
+        L.log("validation", "{test}_s{seed}"),
     shell:
-        "python -m bpmpipe.campaign simulate --test bts --config {input.config}"
+        "python -m bpmpipe.campaign simulate --test {wildcards.test} --config {input.config}"
         " --specimen {input.specimen} --seed {wildcards.seed} {params.settings}"
         " --out {output} --ranks {resources.tasks} --mpi-launcher {params.launcher}"
-        " --label validation-bts-s{wildcards.seed} > {log} 2>&1"
+        " --label validation-{wildcards.test}-s{wildcards.seed} > {log} 2>&1"
 
 
 # lint: software is the bpmpipe environment (common.smk)
@@ -93,11 +95,7 @@ rule validate:
         runs=lambda wildcards: [
             L.validation_run(seed) for seed in planned_validation_seeds(wildcards)
         ],
-        bts_runs=lambda wildcards: [
-            L.validation_run(seed, "bts")
-            for seed in planned_validation_seeds(wildcards)
-            if "bts" in CAMPAIGN.tests
-        ],
+        **{f"{test}_runs": planned_validation_runs(test) for test in CAMPAIGN.other_tests},
         extremes=planned_extremes,
     output:
         report(L.validation, caption="../report/validation.rst", category="Validation"),
@@ -115,5 +113,5 @@ rule validate:
     shell:
         "python -m bpmpipe.campaign validate --optimum {input.optimum}"
         " --models {input.models} --dataset {input.dataset} --seeds {params.seeds} --runs {input.runs}"
-        + with_tests(" --bts-runs {input.bts_runs}")
+        + other_test_options()
         + " --extreme-runs {input.extremes} --out {output} {params.args} > {log} 2>&1"

@@ -29,8 +29,10 @@ properties:
                 description: "Poisson's ratio (optional third target)"}
       bts: {type: number, exclusiveMinimum: 0,
             description: "Brazilian tensile strength [Pa] (needs a Brazilian test per design run)"}
+      sigma1: {type: number, exclusiveMinimum: 0,
+               description: "peak axial stress of the triaxial test at test.confining_stress [Pa] (needs triaxial in design.tests)"}
       friction_angle: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90,
-                       description: "friction angle of the triaxial envelope [deg] (needs triaxial runs)"}
+                       description: "friction angle of the triaxial envelope [deg] (needs triaxial runs at several confining stresses)"}
       ci_ratio: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1,
                  description: "crack-initiation stress / UCS [1] (needs the UCS test's crack record)"}
 
@@ -44,6 +46,7 @@ properties:
       young: {type: [number, "null"], exclusiveMinimum: 0}
       poisson: {type: [number, "null"], exclusiveMinimum: 0}
       bts: {type: [number, "null"], exclusiveMinimum: 0}
+      sigma1: {type: [number, "null"], exclusiveMinimum: 0}
       friction_angle: {type: [number, "null"], exclusiveMinimum: 0}
       ci_ratio: {type: [number, "null"], exclusiveMinimum: 0}
 
@@ -63,6 +66,7 @@ properties:
       young: {type: number, exclusiveMinimum: 0}
       poisson: {type: number, exclusiveMinimum: 0}
       bts: {type: number, exclusiveMinimum: 0}
+      sigma1: {type: number, exclusiveMinimum: 0}
       friction_angle: {type: number, exclusiveMinimum: 0}
       ci_ratio: {type: number, exclusiveMinimum: 0}
 
@@ -91,9 +95,9 @@ properties:
       blocks: {type: integer, minimum: 1, default: 1}
       centre_replicate_seeds: {type: boolean, default: true}
       tests:
-        description: the virtual tests run at every design point and validation seed (ucs always; bts adds a Brazilian test on a disc of the same seed, so BTS can be a target and is fitted)
+        description: the virtual tests run at every design point and validation seed (ucs always; bts adds a Brazilian test on a disc of the same seed, triaxial a triaxial test at test.confining_stress on the seed's cylinder; each then is fitted and can be a target)
         type: array
-        items: {enum: [ucs, bts]}
+        items: {enum: [ucs, bts, triaxial]}
         minItems: 1
         uniqueItems: true
         default: [ucs]
@@ -113,6 +117,7 @@ properties:
           poisson: {enum: [none, log, boxcox], default: none}
           # no default: a campaign without a Brazilian test keeps the fit arguments it had
           bts: {enum: [none, log, boxcox]}
+          sigma1: {enum: [none, log, boxcox]}
       eliminate: {type: boolean, default: true}
       p_to_remove: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.05}
 
@@ -151,8 +156,9 @@ properties:
           ucs: {type: number, exclusiveMinimum: 0, default: 0.05}
           young: {type: number, exclusiveMinimum: 0, default: 0.03}
           poisson: {type: number, exclusiveMinimum: 0, default: 0.15}
-          # default 0.10 when design.tests has bts (bpmpipe.campaign.config)
+          # defaults when design.tests has the test (bpmpipe.campaign.config)
           bts: {type: number, exclusiveMinimum: 0}
+          sigma1: {type: number, exclusiveMinimum: 0}
 
   convergence:
     # `snakemake convergence`: the pick at these resolutions on this many fresh seeds

@@ -51,8 +51,8 @@ SEED_KEY = "specimen.seed"
 #: validation tolerance of a response the schema gives no default for (a response of an
 #: optional test: a default there would change the arguments, and so rerun the stages,
 #: of every campaign without the test); BTS: the seed-to-seed scatter of a Brazilian
-#: test is about twice a UCS test's (docs/campaign.md)
-OPTIONAL_TOLERANCES = {"bts": 0.10}
+#: test is about twice a UCS test's (docs/campaign.md); a triaxial peak: the UCS's
+OPTIONAL_TOLERANCES = {"bts": 0.10, "sigma1": 0.05}
 
 #: keys of the design section that are not arguments of the design table
 DESIGN_TESTS_KEY = "tests"
@@ -130,7 +130,7 @@ class Campaign:
         return campaign_responses(self.tests)
 
     @property
-    def extra_tests(self):
+    def other_tests(self):
         """The tests besides the UCS test, in order."""
         return tuple(test for test in self.tests if test != BASE_TEST)
 

@@ -24,11 +24,11 @@ from bpmpipe.campaign.collect import (
 from bpmpipe.campaign.layout import (
     BASE_TEST,
     FIT_FIGURES,
-    RESPONSES,
     SENSITIVITY_FIGURES,
     TEST_OF,
     campaign_responses,
     dataset_variable,
+    response_variable,
 )
 from bpmpipe.data.atomic import atomic_path, write_text_atomic
 from bpmpipe.data.jsonable import plain
@@ -68,7 +68,7 @@ def response_data(dataset, response):
     factors = dataset_factors(dataset)
     test = TEST_OF[response]
     which = "" if test == BASE_TEST else f"{test} "
-    values = dataset[RESPONSES[response]].to_numpy().astype(float)
+    values = dataset[response_variable(response)].to_numpy().astype(float)
     status = dataset[dataset_variable(test, "status")].to_numpy().astype(str)
     messages = dataset[dataset_variable(test, "failure_message")].to_numpy().astype(str)
     runs = dataset["run"].to_numpy().astype(str)
@@ -78,7 +78,7 @@ def response_data(dataset, response):
                                               strict=True):
         if not ok:
             reason = (f"{which}run failed: {message}" if state != STATUS_DONE
-                      else f"{RESPONSES[response]} is {value}")
+                      else f"{response_variable(response)} is {value}")
             excluded.append({"run": str(run), "reason": reason})
     coded = pd.DataFrame({name: dataset[CODED_PREFIX + name].to_numpy().astype(float)[keep]
                           for name in factors}, index=pd.Index(runs[keep], name="run"))
@@ -149,7 +149,7 @@ def write_fit_outputs(fits, layout):
         for figure in FIT_FIGURES:
             draw[figure](fit, layout.fit_figure(response, figure))
         summary[response] = {
-            "variable": RESPONSES[response],
+            "variable": response_variable(response),
             "transform": fit.model.transform.to_dict(),
             "terms": fit.model.term_labels,
             "eliminated": list(fit.eliminated),

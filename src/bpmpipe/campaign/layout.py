@@ -12,7 +12,7 @@ from :class:`CampaignLayout`, so a file is named in one place only::
         specimens/seed_<s>.nc      one packing per seed (the UCS cylinder)
         specimens/disc_<s>.nc      one Brazilian disc per seed (campaigns with a BTS test)
         runs/<run id>.nc           one virtual UCS test per design point
-        runs/bts/<run id>.nc       one Brazilian test per design point (if design.tests has it)
+        runs/<test>/<run id>.nc    the design point's other tests of design.tests (bts, triaxial)
         runs/<run id>.failed.json  why the last attempt of a run failed (retried on rerun)
         campaign.nc                all design runs in one dataset (dimension ``run``)
         fit/                       ANOVA, coefficient, statistics, diagnostics tables; plots
@@ -20,7 +20,7 @@ from :class:`CampaignLayout`, so a file is named in one place only::
         sensitivity/               Pareto, effect and contour plots; factor importance
         optimum.json, family.csv   the calibrated parameters and the family of solutions
         validation/s<seed>.nc      validation runs at the optimum, on fresh seeds
-        validation/bts/s<seed>.nc  the Brazilian tests of the validation seeds
+        validation/<test>/s<seed>.nc  the other tests of the validation seeds
         validation/extreme_<end>_s<seed>.nc  runs at the family's two extremes (low, high)
         validation.json            observed vs predicted at the optimum
         report.html                the self-contained report
@@ -39,14 +39,18 @@ from pathlib import Path
 TEST_RESPONSES = {
     "ucs": {"ucs": "ucs_pa", "young": "young_pa", "poisson": "poisson"},
     "bts": {"bts": "bts_pa"},
+    "triaxial": {"sigma1": "sigma1_peak_pa"},
 }
 
 #: the test every campaign runs: its run files, specimens and dataset variables keep the
 #: names they had before a campaign could run other tests
 BASE_TEST = "ucs"
 
-#: the specimen shape of each test
-TEST_SHAPES = {"ucs": "cylinder", "bts": "disc"}
+#: the tests a campaign may run besides the UCS test
+OTHER_TESTS = tuple(test for test in TEST_RESPONSES if test != BASE_TEST)
+
+#: the specimen shape of each test (a triaxial test loads the seed's UCS cylinder)
+TEST_SHAPES = {"ucs": "cylinder", "bts": "disc", "triaxial": "cylinder"}
 
 #: every response a campaign can fit, by name, with the run-file variable holding each
 RESPONSES = {name: variable for responses in TEST_RESPONSES.values()
@@ -60,6 +64,12 @@ def campaign_responses(tests):
     """The responses a campaign running ``tests`` at every design point fits, in the
     order of :data:`RESPONSES` (name -> run-file variable)."""
     return {name: variable for name, variable in RESPONSES.items() if TEST_OF[name] in tests}
+
+
+def response_variable(response):
+    """Name in the campaign dataset of a fitted response (``ucs_pa``, ``bts_pa``,
+    ``triaxial_sigma1_peak_pa``)."""
+    return dataset_variable(TEST_OF[response], RESPONSES[response])
 
 
 def dataset_variable(test, name):
@@ -165,7 +175,8 @@ class CampaignLayout:
         return self._path("warmup.json")
 
     def specimen(self, seed, test=BASE_TEST):
-        """The specimen of a seed for ``test`` (a cylinder for UCS, a disc for BTS)."""
+        """The specimen of a seed for ``test`` (the cylinder for UCS and triaxial tests,
+        a disc for BTS)."""
         if TEST_SHAPES[test] == "cylinder":
             return self._path("specimens", f"seed_{seed}.nc")
         return self._path("specimens", f"{TEST_SHAPES[test]}_{seed}.nc")

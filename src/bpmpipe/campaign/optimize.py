@@ -29,7 +29,7 @@ MIN_POWERED_REPLICATES = 2
 
 #: units of the responses, for messages
 RESPONSE_UNITS = {"ucs": ("MPa", 1e-6), "young": ("GPa", 1e-9), "poisson": ("", 1.0),
-                  "bts": ("MPa", 1e-6)}
+                  "bts": ("MPa", 1e-6), "sigma1": ("MPa", 1e-6)}
 
 
 def optimize_campaign(model_paths, design_path, *, targets, weights=None, target_sd=None,

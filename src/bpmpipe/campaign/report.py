@@ -127,6 +127,7 @@ DIGITS = 4
 #: the kind of quantity of each response (by response name and dataset variable)
 RESPONSE_QUANTITIES = {"ucs": "stress", "young": "modulus", "poisson": "ratio",
                        "ucs_pa": "stress", "young_pa": "modulus", "bts": "stress",
+                       "sigma1": "stress",
                        "friction_angle": "angle", "ci_ratio": "ratio"}
 
 #: the kind of quantity of an SI unit of :data:`bpmpipe.params.SPECS`

@@ -49,7 +49,8 @@ DIAGNOSTIC_FEATURES = ("poisson", "bts", "ci_ratio", "friction_angle")
 REQUIRED_TARGETS = ("ucs", "young")
 
 #: the features that may be targets besides those, each with the test measuring it
-OPTIONAL_TARGETS = {"poisson": "ucs", "bts": "bts"}
+#: (``sigma1``: the triaxial peak at the confining stress of :func:`lab_features`)
+OPTIONAL_TARGETS = {"poisson": "ucs", "bts": "bts", "sigma1": "triaxial"}
 
 #: the CI size's settings, config/ci.yaml's (a --configfile given on the command line
 #: replaces the profile's config/ci.yaml, so the rock's file carries them itself)
@@ -78,7 +79,10 @@ def lab_features(path):
     -------
     features : dict[str, tuple[float, float or None]]
         ``ucs`` and ``young`` always; ``poisson``, ``bts``, ``ci_ratio`` (sigma_ci / UCS),
-        ``friction_angle`` (of the Mohr-Coulomb envelope), whichever the data hold.
+        ``friction_angle`` (of the Mohr-Coulomb envelope), whichever the data hold; and
+        ``sigma1``, the triaxial peak of the confining stress with most specimens (the
+        highest of those tied: the most leverage on the friction), with it ``sigma3``
+        (that stress, as (value, None)).
     rock : str
 
     Raises
@@ -108,6 +112,12 @@ def lab_features(path):
                                 / features["ucs"][0], None)
     if isinstance(summary["envelope"], dict):
         features["friction_angle"] = (float(summary["envelope"]["friction_angle_deg"]), None)
+    peaks = [g for g in summary["groups"] if g["test"] == "triaxial"
+             and g["quantity"] == "sigma1" and g["confining_pa"]]
+    if peaks:
+        chosen = max(peaks, key=lambda g: (g["n"], g["confining_pa"]))
+        features["sigma1"] = (float(chosen["mean"]), chosen["sd"])
+        features["sigma3"] = (float(chosen["confining_pa"]), None)
     return features, data.rock
 
 
@@ -175,7 +185,7 @@ def rock_config(lab_path, *, name=None, size="default", scaling=None, targets=RE
         "# fitted by the calibration (SI units)",
         "targets:",
     ]
-    units = {"ucs": "Pa", "young": "Pa", "bts": "Pa", "poisson": "1"}
+    units = {"ucs": "Pa", "young": "Pa", "bts": "Pa", "poisson": "1", "sigma1": "Pa"}
     lines += [f"  {key}: {_number(features[key][0])}    # {units[key]}" for key in targets]
     lines += ["# lab standard deviations (null: not in the data; relative errors then)",
               "target_sd:"]
@@ -187,10 +197,15 @@ def rock_config(lab_path, *, name=None, size="default", scaling=None, targets=RE
               f"  {key}: {_number(features[key][0]) if key in features else 'null'}"
               for key in DIAGNOSTIC_FEATURES]
     design_tests = (f"  # the tests of every design run and validation seed (the Brazilian "
-                    f"test measures BTS)\n  tests: [{', '.join(tests)}]\n"
-                    if tests != ["ucs"] else "")
-    if design_tests and size != "ci":
-        lines += ["", "design:", design_tests.rstrip("\n")]
+                    f"test measures BTS, the triaxial test sigma1)\n"
+                    f"  tests: [{', '.join(tests)}]\n" if tests != ["ucs"] else "")
+    confining = (f"  # sigma_3 of the triaxial test: the lab's for the sigma1 target\n"
+                 f"  confining_stress: {_number(features['sigma3'][0])}\n"
+                 if "sigma1" in targets else "")
+    if size != "ci":
+        for section, text in (("design", design_tests), ("test", confining)):
+            if text:
+                lines += ["", f"{section}:", text.rstrip("\n")]
     lines += [
         "",
         "factors:",
@@ -207,7 +222,8 @@ def rock_config(lab_path, *, name=None, size="default", scaling=None, targets=RE
     text = "\n".join(lines)
     if size != "ci":
         return text
-    return text + CI_SETTINGS.replace("design:\n", "design:\n" + design_tests, 1)
+    return text + CI_SETTINGS.replace("design:\n", "design:\n" + design_tests, 1).replace(
+        "test:\n", "test:\n" + confining, 1)
 
 
 def write_rock_config(lab_path, out, *, force=False, **options):

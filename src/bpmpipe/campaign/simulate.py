@@ -1,5 +1,5 @@
-"""One virtual test of a campaign: ``bpmpipe ucs`` (or ``bpmpipe bts``) with its outcome
-recorded.
+"""One virtual test of a campaign: ``bpmpipe ucs`` (or ``bts``, ``triaxial``) with its
+outcome recorded.
 
 A run ends in one of three ways, and the campaign treats them differently:
 
@@ -40,6 +40,7 @@ from pathlib import Path
 
 import xarray as xr
 
+from bpmpipe.campaign.layout import TEST_RESPONSES
 from bpmpipe.data.atomic import atomic_path, write_text_atomic
 from bpmpipe.data.netcdf import netcdf_attrs
 from bpmpipe.data.provenance import provenance
@@ -80,14 +81,9 @@ def set_arguments(settings):
     return arguments
 
 
-#: the tests a campaign runs (:data:`bpmpipe.campaign.layout.TEST_RESPONSES`), each the
-#: ``bpmpipe`` subcommand of the same name
-CAMPAIGN_TESTS = ("ucs", "bts")
-
-
 def virtual_test_command(*, config, specimen, settings, out, ranks=1, launcher="mpiexec",
                          test="ucs"):
-    """The command line of one virtual test (``bpmpipe ucs`` or ``bpmpipe bts``).
+    """The command line of one virtual test (``bpmpipe ucs``, ``bts`` or ``triaxial``).
 
     Parameters
     ----------
@@ -103,11 +99,12 @@ def virtual_test_command(*, config, specimen, settings, out, ranks=1, launcher="
         MPI ranks; with more than one the command runs under ``launcher -n ranks``.
     launcher : str
         MPI launcher (``mpiexec``, or ``srun`` inside a SLURM allocation).
-    test : {"ucs", "bts"}
-        The virtual test (its specimen: a cylinder for UCS, a disc for BTS).
+    test : {"ucs", "bts", "triaxial"}
+        The virtual test (its specimen: a cylinder for UCS and triaxial, a disc for BTS;
+        the triaxial test's sigma_3 is the config's ``test.confining_stress``).
     """
-    if test not in CAMPAIGN_TESTS:
-        raise InputError("--test", test, "one of " + ", ".join(CAMPAIGN_TESTS))
+    if test not in TEST_RESPONSES:  # each the bpmpipe subcommand of the same name
+        raise InputError("--test", test, "one of " + ", ".join(TEST_RESPONSES))
     command = [bpmpipe_executable(), test, "--config", str(config), "--specimen",
                str(specimen), *set_arguments(settings), "--out", str(out), "--json"]
     if ranks > 1:

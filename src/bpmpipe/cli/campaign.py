@@ -21,7 +21,15 @@ from pathlib import Path
 import yaml
 
 from bpmpipe.campaign import launch
-from bpmpipe.campaign.layout import RESPONSES, CampaignLayout, failure_record
+from bpmpipe.campaign.layout import (
+    BASE_TEST,
+    OTHER_TESTS,
+    RESPONSES,
+    TEST_RESPONSES,
+    TEST_SHAPES,
+    CampaignLayout,
+    failure_record,
+)
 from bpmpipe.data.atomic import write_text_atomic
 from bpmpipe.errors import FileInputError, InputError
 
@@ -88,8 +96,8 @@ def register(subparsers):
     p = subparsers.add_parser(
         "simulate", formatter_class=raw,
         help="one virtual test of a campaign (UCS or BTS), its outcome recorded",
-        description="Run `bpmpipe ucs` or `bpmpipe bts` (under MPI_LAUNCHER -n RANKS when "
-                    "RANKS > 1) and "
+        description="Run `bpmpipe ucs`, `bts` or `triaxial` (under MPI_LAUNCHER -n RANKS "
+                    "when RANKS > 1) and "
                     "record the outcome: a run file when done; a failure run file (status "
                     "failed, exit code, message) when the simulation fails (exit 3), so the "
                     "campaign goes on; otherwise <out>.failed.json and a non-zero exit, so "
@@ -108,8 +116,9 @@ def register(subparsers):
     p.add_argument("--mpi-launcher", default="mpiexec", metavar="CMD",
                    help="MPI launcher used when RANKS > 1 (default mpiexec)")
     p.add_argument("--label", metavar="TEXT", help="run id for messages (default: file name)")
-    p.add_argument("--test", choices=("ucs", "bts"), default="ucs",
-                   help="the virtual test (default ucs; bts needs a disc specimen)")
+    p.add_argument("--test", choices=tuple(TEST_RESPONSES), default=BASE_TEST,
+                   help="the virtual test (default ucs; bts needs a disc specimen; triaxial "
+                        "runs at the config's test.confining_stress)")
     p.set_defaults(func=cmd_simulate)
 
     p = command("collect", "gather the design runs into one dataset (campaign.nc)",
@@ -118,9 +127,10 @@ def register(subparsers):
     p.add_argument("--runs", required=True, nargs="+", metavar="FILE",
                    help="the run file of every design run (runs/<run id>.nc; a failed "
                         "simulation's failure run file counts)")
-    p.add_argument("--bts-runs", nargs="+", default=[], metavar="FILE",
-                   help="the Brazilian test of every design run (runs/bts/<run id>.nc), "
-                        "when the campaign runs one (design.tests)")
+    for test in OTHER_TESTS:
+        p.add_argument(f"--{test}-runs", nargs="+", default=[], metavar="FILE",
+                       help=f"the {test} test of every design run (runs/{test}/<run id>.nc), "
+                            "when the campaign runs one (design.tests)")
     p.add_argument("--out", required=True, metavar="FILE", help="dataset to write "
                    "(<campaign>/campaign.nc; the campaign is named after its folder)")
     p.add_argument("--strain-points", type=int, default=201, metavar="N",
@@ -205,9 +215,10 @@ def register(subparsers):
                         "reachable)")
     p.add_argument("--runs", nargs="*", default=[], metavar="FILE",
                    help="the validation run of each seed of --seeds, in the same order")
-    p.add_argument("--bts-runs", nargs="*", default=[], metavar="FILE",
-                   help="the Brazilian test of each seed of --seeds, in the same order, when "
-                        "the campaign runs one (design.tests)")
+    for test in OTHER_TESTS:
+        p.add_argument(f"--{test}-runs", nargs="*", default=[], metavar="FILE",
+                       help=f"the {test} test of each seed of --seeds, in the same order, "
+                            "when the campaign runs one (design.tests)")
     p.add_argument("--dataset", metavar="FILE",
                    help="campaign dataset (campaign.nc): refit the surfaces with the "
                         "validation runs added")
@@ -249,8 +260,9 @@ def register(subparsers):
                             "config/config.yaml) whose factor ranges are centred on the lab "
                             "targets by the model's measured scaling (UCS ~ k1 sigma_c, "
                             "E ~ k2 E_bar; bpmpipe.campaign.rockconfig).  UCS and E are the "
-                            "targets (--targets adds poisson or bts; bts adds a Brazilian "
-                            "test to every design run); every other lab feature is "
+                            "targets (--targets adds poisson, bts or sigma1; bts and sigma1 "
+                            "add a Brazilian or triaxial test to every design run); every "
+                            "other lab feature is "
                             "diagnostic.  Run it with `python -m bpmpipe.campaign run "
                             "--configfile OUT`.")
     p.add_argument("--lab", required=True, metavar="FILE",
@@ -264,8 +276,8 @@ def register(subparsers):
                    help="UCS/sigma_c and E/E_bar instead of the measured ones of --size")
     p.add_argument("--targets", type=lambda text: [t for t in text.split(",") if t],
                    default=["ucs", "young"], metavar="NAMES",
-                   help="comma-separated features to fit (default ucs,young; may add poisson "
-                        "and bts)")
+                   help="comma-separated features to fit (default ucs,young; may add poisson, "
+                        "bts and sigma1, the triaxial peak)")
     p.add_argument("--force", action="store_true", help="overwrite OUT")
 
     p = command("run", "run the campaign (Snakemake), one at a time in this folder",
@@ -314,6 +326,8 @@ def cmd_simulate(args):
         raise InputError("--ranks", args.ranks, "a whole number >= 1")
     settings = dict(args.set)
     settings["specimen.seed"] = args.seed
+    if args.test != BASE_TEST:  # the physics file's shape is the UCS test's
+        settings["specimen.shape"] = TEST_SHAPES[args.test]
     params = run_parameters_of(args.config, settings)
     command = virtual_test_command(config=args.config, specimen=args.specimen,
                                    settings=settings, out=args.out, ranks=args.ranks,
@@ -340,7 +354,8 @@ def cmd_collect(args):
             paths[run_id] = path
         return paths
 
-    test_runs = {"bts": by_run_id("--bts-runs", args.bts_runs)} if args.bts_runs else {}
+    test_runs = {test: by_run_id(f"--{test}-runs", getattr(args, f"{test}_runs"))
+                 for test in OTHER_TESTS if getattr(args, f"{test}_runs")}
     dataset = collect_runs(design, by_run_id("--runs", args.runs),
                            campaign=Path(args.out).absolute().parent.name,
                            strain_points=args.strain_points, test_runs=test_runs)
@@ -424,12 +439,14 @@ def cmd_validate(args):
     if len(args.runs) != len(args.seeds) or len(set(args.seeds)) != len(args.seeds):
         raise InputError("--runs", " ".join(args.runs),
                          f"one run file per seed of --seeds ({len(args.seeds)} distinct)")
-    if args.bts_runs and len(args.bts_runs) != len(args.seeds):
-        raise InputError("--bts-runs", " ".join(args.bts_runs),
-                         f"one Brazilian run file per seed of --seeds ({len(args.seeds)})")
     runs = {seed: [path] for seed, path in zip(args.seeds, args.runs, strict=True)}
-    for seed, path in zip(args.seeds, args.bts_runs, strict=False):
-        runs[seed].append(path)
+    for test in OTHER_TESTS:
+        paths = getattr(args, f"{test}_runs")
+        if paths and len(paths) != len(args.seeds):
+            raise InputError(f"--{test}-runs", " ".join(paths),
+                             f"one {test} run file per seed of --seeds ({len(args.seeds)})")
+        for seed, path in zip(args.seeds if paths else [], paths, strict=True):
+            runs[seed].append(path)
     models = read_models(args.models)
     dataset = None
     if args.dataset:
