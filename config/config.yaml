@@ -41,9 +41,9 @@ campaign: lac_du_bonnet
 # BTS 9.3 +/- 1.3 MPa, sigma_ci ~ 0.4 UCS.
 # `ucs` and `young` are required (> 0); `poisson` may be a third target (a parallel-
 # bond model often cannot reach a lab Poisson's ratio, so it is diagnostic here).
-# bts, friction_angle and ci_ratio are accepted by the calibration (tested on synthetic
-# surfaces) but a campaign's design runs are UCS tests, which do not measure them: give
-# them under `diagnostic` until the campaign runs Brazilian / triaxial tests per point.
+# `bts` and `sigma1` (the triaxial peak at test.confining_stress) may be targets when
+# design.tests runs the Brazilian / triaxial test at every design point (below);
+# friction_angle and ci_ratio no campaign test measures yet: give them under diagnostic.
 # -------------------------------------------------------------------------------------
 targets:
   ucs: 2.0e+8          # Pa
@@ -121,6 +121,11 @@ design:
   # against 16.5 MPa); docs/campaign.md.  Same run count either way.
   blocks: 1
   centre_replicate_seeds: true
+  # The virtual tests of every design run and validation seed: ucs always; bts adds a
+  # Brazilian test on a disc of the run's seed, triaxial a triaxial test at
+  # test.confining_stress on its cylinder.  Each is then fitted (bts, sigma1), predicted
+  # at the pick, validated, and can be a target (docs/campaign.md).
+  tests: [ucs]
 
 # -------------------------------------------------------------------------------------
 # Response surfaces: full quadratic OLS in coded factors, then backward elimination of
