@@ -189,6 +189,30 @@ def test_bts_and_the_triaxial_peak_as_targets_are_hit_and_validated(brazilian):
     assert "<section id='response-bts'>" in page and "<section id='response-sigma1'>" in page
 
 
+def test_progress_counts_every_test_of_every_run(brazilian):
+    campaign, layout = brazilian
+    table = run_table(layout.root)
+    design = table[table["kind"] == "design"]
+    assert sorted(design["test"].unique()) == ["bts", "triaxial", "ucs"]
+    assert len(design) == 3 * len(read_design(layout.design))
+    bts = design[design["test"] == "bts"].set_index("run")
+    assert bts.loc["a05", "status"] == "failed"
+    assert "split at the jaws" in bts.loc["a05", "reason"]
+    dataset = read_dataset(layout.dataset)
+    np.testing.assert_allclose(bts["bts_mpa"].drop("a05"),
+                               dataset["bts_pa"].drop_sel(run="a05").to_numpy() * 1e-6,
+                               rtol=1e-12)
+    triaxial = design[design["test"] == "triaxial"]
+    np.testing.assert_allclose(triaxial["sigma1_mpa"],
+                               dataset["triaxial_sigma1_peak_pa"].to_numpy() * 1e-6, rtol=1e-12)
+    assert triaxial["ucs_mpa"].isna().all()
+    status = campaign_status(layout.root)
+    assert status["complete"]
+    assert status["runs"]["design"] == {"total": 3 * 29, "done": 3 * 29 - 1, "failed": 1,
+                                        "remaining": 0, "retry": 0}
+    assert list(status["failed"]) == ["a05-bts"]
+
+
 def test_collect_refuses_a_run_file_of_the_wrong_test(brazilian, tmp_path, capsys):
     _, layout = brazilian
     design = read_design(layout.design)

@@ -21,9 +21,9 @@ from pathlib import Path
 import pandas as pd
 
 from bpmpipe.campaign.collect import STATUS_DONE
-from bpmpipe.campaign.config import pool_size
+from bpmpipe.campaign.config import campaign_tests, pool_size
 from bpmpipe.campaign.design import factor_names, read_design, validation_seeds
-from bpmpipe.campaign.layout import CampaignLayout, failure_record
+from bpmpipe.campaign.layout import BASE_TEST, CampaignLayout, failure_record
 from bpmpipe.campaign.optimize import (
     extreme_settings,
     planned_extreme_runs,
@@ -50,6 +50,10 @@ STAGE_FILES = {
 RESPONSE_COLUMNS = {"ucs_mpa": ("ucs_pa", 1e-6), "young_gpa": ("young_pa", 1e-9),
                     "poisson": ("poisson", 1.0), "wall_s": ("wall_s", 1.0)}
 
+#: the columns of the other tests' responses (only in a campaign that runs the test)
+OTHER_TEST_COLUMNS = {"bts": {"bts_mpa": ("bts_pa", 1e-6)},
+                      "triaxial": {"sigma1_mpa": ("sigma1_peak_pa", 1e-6)}}
+
 
 def run_table(root):
     """One row per run of a campaign (design runs, validation runs, then the runs at the
@@ -66,7 +70,10 @@ def run_table(root):
         Columns ``run``, ``kind`` (design / validation / extreme), ``point_type``
         (for an extreme run ``extreme-low`` or ``extreme-high``), ``seed``, one
         per factor (natural units), ``status``, ``retry``, ``ucs_mpa``, ``young_gpa``,
-        ``poisson``, ``wall_s``, ``reason``.
+        ``poisson``, ``wall_s``, ``reason``.  A campaign with other tests
+        (``design.tests``) has a row per design run or validation seed and test, a
+        ``test`` column after ``run``, and the column of each test's response
+        (``bts_mpa``, ``sigma1_mpa``).
 
     Raises
     ------
@@ -86,7 +93,33 @@ def run_table(root):
                  _outcome(layout.extreme_run(end, seed),
                           failure_record(layout.extreme_run(end, seed))))
                 for end, seed in _planned_extremes(layout)]
-    return runs_frame(design, design_outcomes, seeds, pick, validation_outcomes, extremes)
+    table = runs_frame(design, design_outcomes, seeds, pick, validation_outcomes, extremes)
+    other_tests = [t for t in _recorded_tests(layout) if t != BASE_TEST]
+    if not other_tests:
+        return table
+    parts = [table.assign(test=BASE_TEST)]
+    for test in other_tests:
+        columns = OTHER_TEST_COLUMNS[test]
+        outcomes = {run_id: _outcome(layout.run(run_id, test), layout.failure(run_id, test),
+                                     columns) for run_id in design["run_id"]}
+        validation = {seed: _outcome(layout.validation_run(seed, test),
+                                     layout.validation_failure(seed, test), columns)
+                      for seed in seeds}
+        parts.append(runs_frame(design, outcomes, seeds, pick, validation,
+                                other_columns=columns).assign(test=test))
+    table = pd.concat(parts, ignore_index=True)
+    order = ["run", "test", *[c for c in table.columns if c not in ("run", "test", "reason")],
+             "reason"]
+    return table[order]
+
+
+def _recorded_tests(layout):
+    """The tests of the campaign record's ``design.tests`` (the UCS test without one)."""
+    try:
+        record = load_yaml(Path(layout.record))
+    except FileNotFoundError:
+        return (BASE_TEST,)
+    return campaign_tests(record.get("design", {}))
 
 
 def _planned_extremes(layout):
@@ -96,7 +129,8 @@ def _planned_extremes(layout):
     return planned_extreme_runs(layout.optimum)
 
 
-def runs_frame(design, design_outcomes, seeds, pick, validation_outcomes, extremes=()):
+def runs_frame(design, design_outcomes, seeds, pick, validation_outcomes, extremes=(),
+               other_columns=None):
     """The table of :func:`run_table` from the outcome of each run.
 
     Parameters
@@ -114,6 +148,8 @@ def runs_frame(design, design_outcomes, seeds, pick, validation_outcomes, extrem
     extremes : Sequence[tuple]
         (end, seed, factor settings, outcome) of each run at an extreme of the solution
         family.
+    other_columns : Mapping[str, tuple], optional
+        Response columns of another test (:data:`OTHER_TEST_COLUMNS`).
     """
     factors = factor_names(design)
     rows = []
@@ -134,7 +170,7 @@ def runs_frame(design, design_outcomes, seeds, pick, validation_outcomes, extrem
                  "point_type": f"extreme-{end}", "seed": seed}
         rows.append(entry | settings | outcome)
     columns = ["run", "kind", "point_type", "seed", *factors, "status", "retry",
-               *RESPONSE_COLUMNS, "reason"]
+               *RESPONSE_COLUMNS, *(other_columns or {}), "reason"]
     return pd.DataFrame(rows, columns=columns)
 
 
@@ -158,11 +194,12 @@ def validation_plan(layout, design):
     return (planned_seeds(layout.optimum) if settings else []), settings
 
 
-def _outcome(run_path, failure_path):
-    """Status, responses and reason of one run from its files."""
+def _outcome(run_path, failure_path, columns=None):
+    """Status, responses and reason of one run from its files (``columns``: response
+    columns besides :data:`RESPONSE_COLUMNS`)."""
     if Path(run_path).exists():
-        return file_outcome(run_path)
-    outcome = _no_outcome()
+        return file_outcome(run_path, columns)
+    outcome = _no_outcome(columns)
     error = read_error(failure_path)
     if error is not None:
         outcome["status"] = "failed"
@@ -173,18 +210,19 @@ def _outcome(run_path, failure_path):
     return outcome
 
 
-def _no_outcome():
+def _no_outcome(columns=None):
     outcome = {"status": "remaining", "retry": False, "reason": ""}
-    return outcome | {column: math.nan for column in RESPONSE_COLUMNS}
+    return outcome | {column: math.nan for column in {**RESPONSE_COLUMNS, **(columns or {})}}
 
 
-def file_outcome(run_path):
-    """Status, responses and reason of a run from its run file (which must exist)."""
-    outcome = _no_outcome()
+def file_outcome(run_path, columns=None):
+    """Status, responses and reason of a run from its run file (which must exist);
+    ``columns``: response columns besides :data:`RESPONSE_COLUMNS`."""
+    outcome = _no_outcome(columns)
     ds = read_run(run_path)
     if ds.attrs.get("status", STATUS_DONE) == STATUS_DONE:
         outcome["status"] = "done"
-        for column, (variable, scale) in RESPONSE_COLUMNS.items():
+        for column, (variable, scale) in {**RESPONSE_COLUMNS, **(columns or {})}.items():
             if variable in ds:
                 outcome[column] = float(ds[variable]) * scale
     else:
@@ -236,13 +274,19 @@ def campaign_status(root):
             "remaining": int((part["status"] == "remaining").sum()),
             "retry": int(part["retry"].sum()),
         }
-    failed = {row["run"]: row["reason"] for _, row in table.iterrows()
+    failed = {_run_label(row): row["reason"] for _, row in table.iterrows()
               if row["status"] == "failed"}
     stages = {stage: Path(getattr(layout, attribute)).exists()
               for stage, attribute in STAGE_FILES.items()}
     complete = stages["report"] and not any(v["remaining"] or v["retry"] for v in runs.values())
     return {"campaign": str(layout.root), "runs": runs, "failed": failed, "stages": stages,
             "complete": complete}
+
+
+def _run_label(row):
+    """A run of the run table by name: its id, with its test unless the UCS test."""
+    test = row.get("test", BASE_TEST)
+    return row["run"] if test == BASE_TEST else f"{row['run']}-{test}"
 
 
 def format_status(status):
