@@ -27,6 +27,7 @@ from snakemake.utils import min_version
 import bpmpipe
 from bpmpipe.campaign.config import ConfigError, validate_config
 from bpmpipe.campaign.layout import (
+    DERIVED_RESPONSES,
     FIT_FIGURES,
     FIT_TABLES,
     OTHER_TESTS,

@@ -43,7 +43,8 @@ campaign: lac_du_bonnet
 # bond model often cannot reach a lab Poisson's ratio, so it is diagnostic here).
 # `bts` and `sigma1` (the triaxial peak at test.confining_stress) may be targets when
 # design.tests runs the Brazilian / triaxial test at every design point (below);
-# friction_angle and ci_ratio no campaign test measures yet: give them under diagnostic.
+# `ci_ratio` (sigma_ci / UCS, read off every UCS curve) may be a target (then set
+# diagnostic.ci_ratio to null); friction_angle no campaign test measures: diagnostic.
 # -------------------------------------------------------------------------------------
 targets:
   ucs: 2.0e+8          # Pa

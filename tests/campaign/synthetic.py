@@ -58,6 +58,13 @@ def campaign_config(default_config, **targets):
     return validate_config(config, SCHEMA)
 
 
+def ci_ratio_truth(coded):
+    """sigma_ci / UCS at coded settings x (rows): falls with the tensile strength, rises
+    with the stiffness ratio."""
+    x = np.atleast_2d(coded)
+    return 0.45 - 0.02 * x[:, 0] + 0.04 * x[:, 4]
+
+
 def sigma1_truth(coded):
     """Peak axial stress [Pa] of the triaxial test at sigma_3 = 10 MPa: the UCS plus a
     strengthening that rises with the friction angle (Mohr-Coulomb, k = 3 to 5)."""
@@ -88,7 +95,9 @@ def write_synthetic_run(path, campaign, settings, seed, rng, test="ucs"):
     responses = {"ucs_pa": ucs, "young_pa": young, "young_secant_pa": 0.98 * young,
                  "poisson": poisson, "strain_at_peak": peak, "breaks_tension": 10,
                  "breaks_shear": 3, "particles": 500, "bonds": 1100, "steps": 1000,
-                 "wall_s": 1.5, "timestep_s": 1e-7, "toe_fraction": 0.0}
+                 "wall_s": 1.5, "timestep_s": 1e-7, "toe_fraction": 0.0,
+                 "sigma_ci_pa": ucs * float(ci_ratio_truth(coded)[0])
+                 * (1.0 + NOISE * rng.standard_normal())}
     if test == "triaxial":
         sigma1 = float(sigma1_truth(coded)[0]) * (1.0 + NOISE * rng.standard_normal())
         responses = {key: value for key, value in responses.items() if key != "ucs_pa"}

@@ -203,6 +203,17 @@ def test_settings_of_a_test_the_campaign_does_not_run_are_refused(default_config
     assert any(problem.startswith(message) for problem in problems), problems
 
 
+def test_ci_ratio_is_fitted_only_as_a_target(default_config):
+    assert "ci_ratio" not in validate_config(default_config, SCHEMA).responses
+    default_config["targets"]["ci_ratio"] = 0.4
+    (problem,) = problems_of(default_config)  # still listed as diagnostic too
+    assert problem.startswith("diagnostic.ci_ratio: also a target")
+    default_config["diagnostic"]["ci_ratio"] = None
+    campaign = validate_config(default_config, SCHEMA)
+    assert list(campaign.responses) == ["ucs", "young", "poisson", "ci_ratio"]
+    assert campaign.tests == ("ucs",) and campaign.validation["tolerance"]["ci_ratio"] == 0.10
+
+
 def test_a_campaign_without_other_tests_keeps_its_arguments(default_config):
     """No default of an optional test's response leaks into a UCS-only campaign (its fit
     and validation arguments, hence its finished jobs, stay as they were)."""

@@ -18,6 +18,7 @@ from bpmpipe.campaign.collect import read_dataset
 from bpmpipe.campaign.design import read_design
 from bpmpipe.campaign.fit import response_data
 from bpmpipe.campaign.layout import (
+    DERIVED_RESPONSES,
     FIT_FIGURES,
     FIT_TABLES,
     SENSITIVITY_FIGURES,
@@ -62,10 +63,11 @@ def run_stages(layout, campaign, targets):
                   (f"--{test}-runs", *[layout.run(run_id, test) for run_id in design["run_id"]])]
     assert main(["collect", "--design", layout.design, "--runs", *runs, *other_runs,
                  "--out", layout.dataset]) == 0
+    derived = [f"--derived={name}" for name in campaign.responses if name in DERIVED_RESPONSES]
     assert main(["fit", "--dataset", layout.dataset, "--summary", layout.fit_summary,
-                 "--transform", "ucs=none"]) == 0
+                 "--transform", "ucs=none", *derived]) == 0
     assert main(["sensitivity", "--dataset", layout.dataset,
-                 "--summary", layout.sensitivity_summary]) == 0
+                 "--summary", layout.sensitivity_summary, *derived]) == 0
     assert main(["optimize", "--design", layout.design, "--models", *models,
                  "--out", layout.optimum, "--family", layout.family,
                  *[f"--target={k}={v!r}" for k, v in targets.items()],
@@ -123,14 +125,15 @@ def unreachable(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def brazilian(tmp_path_factory):
-    """The synthetic campaign with a Brazilian and a triaxial test per design run, BTS and
-    the triaxial peak two more targets; one design run's Brazilian test failed as a
-    simulation (its UCS test did not)."""
+    """The synthetic campaign with a Brazilian and a triaxial test per design run, BTS,
+    the triaxial peak and sigma_ci / UCS three more targets; one design run's Brazilian
+    test failed as a simulation (its UCS test did not)."""
     config = yaml.safe_load(DEFAULT_CONFIG.read_text())
     config["design"]["tests"] = ["ucs", "bts", "triaxial"]
-    config["target_sd"] |= {"bts": 1.3e6, "sigma1": 2.2e7}
+    config["target_sd"] |= {"bts": 1.3e6, "sigma1": 2.2e7, "ci_ratio": 0.05}
     del config["diagnostic"]["bts"]
-    campaign = campaign_config(config, bts=9.3e6, sigma1=2.4e8)
+    del config["diagnostic"]["ci_ratio"]
+    campaign = campaign_config(config, bts=9.3e6, sigma1=2.4e8, ci_ratio=0.45)
     layout = write_synthetic_campaign(tmp_path_factory.mktemp("brazilian") / "synthetic",
                                       campaign, failed_bts_run="a05")
     run_stages(layout, campaign, campaign.targets)
@@ -157,7 +160,7 @@ def test_a_brazilian_test_per_design_run_is_collected_beside_the_ucs_test(brazil
 def test_the_brazilian_test_is_fitted_and_its_failed_run_left_out_of_its_fit_only(brazilian):
     _, layout = brazilian
     summary = json.loads(Path(layout.fit_summary).read_text())
-    assert list(summary) == ["ucs", "young", "poisson", "bts", "sigma1"]
+    assert list(summary) == ["ucs", "young", "poisson", "bts", "sigma1", "ci_ratio"]
     assert summary["ucs"]["excluded_runs"] == []
     assert summary["bts"]["excluded_runs"] == [
         {"run": "a05", "reason": "bts run failed: simulation failed: the disc split at the "
@@ -172,7 +175,7 @@ def test_bts_and_the_triaxial_peak_as_targets_are_hit_and_validated(brazilian):
     optimum = json.loads(Path(layout.optimum).read_text())
     assert optimum["reachable"], optimum["message"]
     assert optimum["split"]["targets"] == {"ucs": 2.0e8, "young": 6.9e10, "bts": 9.3e6,
-                                           "sigma1": 2.4e8}
+                                           "sigma1": 2.4e8, "ci_ratio": 0.45}
     for response, target in campaign.targets.items():
         assert optimum["predictions"][response]["mean"] == pytest.approx(target, rel=1e-3)
     validation = json.loads(Path(layout.validation).read_text())
@@ -180,6 +183,8 @@ def test_bts_and_the_triaxial_peak_as_targets_are_hit_and_validated(brazilian):
     assert list(bts["observed"]) == [str(s) for s in validation["seeds"]]
     assert bts["tolerance"] == 0.10 and bts["equivalence"] is not None
     assert bts["relative_error"] == pytest.approx(bts["mean"] / 9.3e6 - 1.0)
+    ci_ratio = validation["responses"]["ci_ratio"]  # derived from each UCS run file
+    assert ci_ratio["mean"] == pytest.approx(0.45, rel=0.05) and ci_ratio["tolerance"] == 0.10
     sigma1 = validation["responses"]["sigma1"]
     assert sigma1["tolerance"] == 0.05 and sigma1["equivalent"] is not None
     assert len(sigma1["observed"]) == len(validation["seeds"])

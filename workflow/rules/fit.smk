@@ -6,6 +6,7 @@ FIT_ARGUMENTS = quoted(
     [f"--transform={response}={name}" for response, name in CAMPAIGN.fit["transform"].items()]
     + [f"--p-to-remove={CAMPAIGN.fit['p_to_remove']!r}"]
     + ([] if CAMPAIGN.fit["eliminate"] else ["--no-eliminate"])
+    + [f"--derived={name}" for name in CAMPAIGN.responses if name in DERIVED_RESPONSES]
 )
 
 

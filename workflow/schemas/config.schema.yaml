@@ -34,7 +34,7 @@ properties:
       friction_angle: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90,
                        description: "friction angle of the triaxial envelope [deg] (needs triaxial runs at several confining stresses)"}
       ci_ratio: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1,
-                 description: "crack-initiation stress / UCS [1] (needs the UCS test's crack record)"}
+                 description: "crack-initiation stress (lateral strain response) / UCS [1], read off every UCS test's curve"}
 
   target_sd:
     description: lab standard deviation of each target; residuals are scaled by it, and a miss by more than it is a conflict (default none - relative errors; null - none for that target)
@@ -118,6 +118,7 @@ properties:
           # no default: a campaign without a Brazilian test keeps the fit arguments it had
           bts: {enum: [none, log, boxcox]}
           sigma1: {enum: [none, log, boxcox]}
+          ci_ratio: {enum: [none, log, boxcox]}
       eliminate: {type: boolean, default: true}
       p_to_remove: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.05}
 
@@ -159,6 +160,7 @@ properties:
           # defaults when design.tests has the test (bpmpipe.campaign.config)
           bts: {type: number, exclusiveMinimum: 0}
           sigma1: {type: number, exclusiveMinimum: 0}
+          ci_ratio: {type: number, exclusiveMinimum: 0}
 
   convergence:
     # `snakemake convergence`: the pick at these resolutions on this many fresh seeds

@@ -29,6 +29,8 @@ curves along ``run`` x ``strain``
     ``curve_axial_stress``, ``curve_lateral_strain``, ``curve_breaks_tension``,
     ``curve_breaks_shear``: each run's curve linearly interpolated onto the grid up to
     the run's final strain, NaN after it.
+derived responses along ``run``
+    ``ci_ratio`` (sigma_ci / UCS), NaN where sigma_ci was not determinable.
 attributes
     ``campaign``, ``factors_json`` (design order), ``factor_levels_json`` (natural values
     at coded -1/+1), ``tests_json`` (the tests of every design run), ``alpha``,
@@ -44,7 +46,13 @@ import xarray as xr
 
 import bpmpipe
 from bpmpipe.campaign.design import axial_distance_of, factor_names, unit_levels_of
-from bpmpipe.campaign.layout import BASE_TEST, TEST_RESPONSES, dataset_variable
+from bpmpipe.campaign.layout import (
+    BASE_TEST,
+    DERIVED_RESPONSES,
+    TEST_RESPONSES,
+    dataset_variable,
+    derived_value,
+)
 from bpmpipe.data.atomic import atomic_path
 from bpmpipe.data.netcdf import load_netcdf
 from bpmpipe.data.runfile import CURVE_META, RESPONSE_META, read_run, run_parameters
@@ -73,6 +81,9 @@ PROVENANCE = {
     "created_utc": (str, "time the run file was written (UTC, ISO 8601)"),
     "ranks": (np.int64, "MPI ranks of the run"),
 }
+
+#: the long name of each derived response in the dataset
+DERIVED_LONG_NAMES = {"ci_ratio": "crack initiation stress (lateral strain response) / UCS"}
 
 #: relative tolerance of the check that a run file was made with its design values
 PARAMETER_RTOL = 1e-9
@@ -150,6 +161,10 @@ def collect_runs(design, run_paths, *, campaign, strain_points=DEFAULT_STRAIN_PO
 
     data = _status_variables(runs, BASE_TEST)
     data.update(_run_variables(runs, BASE_TEST))
+    for name, (test, *_parts) in DERIVED_RESPONSES.items():
+        if test == BASE_TEST:
+            data[name] = (("run",), np.array([derived_value(name, r["responses"]) for r in runs]),
+                          {"units": "1", "long_name": DERIVED_LONG_NAMES[name]})
     for test, paths in test_runs.items():
         others = [_read_checked(paths[row["run_id"]], row, factors, test)
                   for _, row in design.iterrows()]

@@ -51,8 +51,9 @@ SEED_KEY = "specimen.seed"
 #: validation tolerance of a response the schema gives no default for (a response of an
 #: optional test: a default there would change the arguments, and so rerun the stages,
 #: of every campaign without the test); BTS: the seed-to-seed scatter of a Brazilian
-#: test is about twice a UCS test's (docs/campaign.md); a triaxial peak: the UCS's
-OPTIONAL_TOLERANCES = {"bts": 0.10, "sigma1": 0.05}
+#: test is about twice a UCS test's (docs/campaign.md); a triaxial peak: the UCS's;
+#: sigma_ci / UCS: a reading of one point of a curve, as scattered as a BTS
+OPTIONAL_TOLERANCES = {"bts": 0.10, "sigma1": 0.05, "ci_ratio": 0.10}
 
 #: keys of the design section that are not arguments of the design table
 DESIGN_TESTS_KEY = "tests"
@@ -127,7 +128,7 @@ class Campaign:
     @property
     def responses(self):
         """The responses the campaign fits (name -> run-file variable)."""
-        return campaign_responses(self.tests)
+        return campaign_responses(self.tests, self.targets)
 
     @property
     def other_tests(self):
@@ -245,7 +246,7 @@ def validate_config(config, schema):
     validation = dict(filled["validation"])
     validation["tolerance"] = {
         **{name: value for name, value in OPTIONAL_TOLERANCES.items()
-           if name in campaign_responses(tests)},
+           if name in campaign_responses(tests, filled["targets"])},
         **validation["tolerance"]}
     return Campaign(
         name=filled["campaign"],
@@ -313,7 +314,7 @@ def _semantic_checks(config):
     if BASE_TEST not in tests:
         problems.append(f"design.tests = {tests!r}: must include {BASE_TEST} (every campaign "
                         "runs the UCS test; add the others to it)")
-    fitted = campaign_responses(campaign_tests(config["design"]))
+    fitted = campaign_responses(campaign_tests(config["design"]), config["targets"])
     for name, value in config["targets"].items():
         if name in fitted:
             continue

@@ -85,7 +85,7 @@ def response_data(dataset, response):
     return coded, values[keep], excluded
 
 
-def fit_campaign(dataset, *, transforms, eliminate=True, p_to_remove=0.05):
+def fit_campaign(dataset, *, transforms, eliminate=True, p_to_remove=0.05, derived=()):
     """Fit every response a campaign dataset's tests measure.
 
     Parameters
@@ -98,6 +98,9 @@ def fit_campaign(dataset, *, transforms, eliminate=True, p_to_remove=0.05):
         Hierarchical backward elimination of terms.
     p_to_remove : float
         Elimination threshold.
+    derived : Iterable[str]
+        Derived responses to fit too (:data:`bpmpipe.campaign.layout.DERIVED_RESPONSES`;
+        a campaign fits one when it is a target).
 
     Returns
     -------
@@ -113,7 +116,7 @@ def fit_campaign(dataset, *, transforms, eliminate=True, p_to_remove=0.05):
     seed_of = dict(zip(dataset["run"].to_numpy().astype(str),
                        dataset["seed"].to_numpy().astype(np.int64), strict=True))
     fits = {}
-    for response in campaign_responses(dataset_tests(dataset)):
+    for response in campaign_responses(dataset_tests(dataset), targets=tuple(derived)):
         coded, values, excluded = response_data(dataset, response)
         seeds = np.array([seed_of[run] for run in coded.index], dtype=np.int64)
         try:

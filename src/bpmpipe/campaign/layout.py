@@ -31,6 +31,7 @@ the campaign launcher, ``.snakemake/bpmpipe-campaign.lock`` (see
 :mod:`bpmpipe.campaign.launch`).
 """
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -52,18 +53,37 @@ OTHER_TESTS = tuple(test for test in TEST_RESPONSES if test != BASE_TEST)
 #: the specimen shape of each test (a triaxial test loads the seed's UCS cylinder)
 TEST_SHAPES = {"ucs": "cylinder", "bts": "disc", "triaxial": "cylinder"}
 
+#: responses derived from a test's run-file variables, fitted only when they are targets
+#: (so a campaign without them keeps its fits): name -> (test, numerator, denominator);
+#: ``ci_ratio`` is sigma_ci / UCS, sigma_ci by the lateral strain response
+#: (:mod:`bpmpipe.lab.features`, the same reading as the lab curves')
+DERIVED_RESPONSES = {"ci_ratio": ("ucs", "sigma_ci_pa", "ucs_pa")}
+
 #: every response a campaign can fit, by name, with the run-file variable holding each
-RESPONSES = {name: variable for responses in TEST_RESPONSES.values()
-             for name, variable in responses.items()}
+#: (a derived response's variable is its name: collect and validate compute it)
+RESPONSES = {**{name: variable for responses in TEST_RESPONSES.values()
+                for name, variable in responses.items()},
+             **{name: name for name in DERIVED_RESPONSES}}
 
 #: the test that measures each response
-TEST_OF = {name: test for test, responses in TEST_RESPONSES.items() for name in responses}
+TEST_OF = {**{name: test for test, responses in TEST_RESPONSES.items() for name in responses},
+           **{name: derived[0] for name, derived in DERIVED_RESPONSES.items()}}
 
 
-def campaign_responses(tests):
+def campaign_responses(tests, targets=()):
     """The responses a campaign running ``tests`` at every design point fits, in the
-    order of :data:`RESPONSES` (name -> run-file variable)."""
-    return {name: variable for name, variable in RESPONSES.items() if TEST_OF[name] in tests}
+    order of :data:`RESPONSES` (name -> run-file variable): every response of its tests,
+    and a derived one (:data:`DERIVED_RESPONSES`) when it is one of ``targets``."""
+    return {name: variable for name, variable in RESPONSES.items() if TEST_OF[name] in tests
+            and (name not in DERIVED_RESPONSES or name in targets)}
+
+
+def derived_value(response, values):
+    """A derived response from a mapping of its test's run-file variables (NaN when a
+    part is missing, not finite, or the denominator is 0)."""
+    _test, numerator, denominator = DERIVED_RESPONSES[response]
+    top, bottom = float(values.get(numerator, math.nan)), float(values.get(denominator, math.nan))
+    return top / bottom if math.isfinite(top) and math.isfinite(bottom) and bottom else math.nan
 
 
 def response_variable(response):

@@ -219,9 +219,10 @@ def report_inputs(layout, seeds, responses=None):
 
 def recorded_responses(layout):
     """The responses the campaign of ``layout`` fits, from its recorded configuration
-    (``config/campaign.yaml``: ``design.tests``)."""
-    record = load_yaml(Path(layout.record)) if Path(layout.record).exists() else {}
-    return campaign_responses(campaign_tests((record or {}).get("design", {})))
+    (``config/campaign.yaml``: ``design.tests`` and ``targets``)."""
+    record = (load_yaml(Path(layout.record)) if Path(layout.record).exists() else {}) or {}
+    return campaign_responses(campaign_tests(record.get("design", {})),
+                              record.get("targets", {}))
 
 
 def report_input_files(layout, seeds, responses=None):

@@ -50,7 +50,7 @@ REQUIRED_TARGETS = ("ucs", "young")
 
 #: the features that may be targets besides those, each with the test measuring it
 #: (``sigma1``: the triaxial peak at the confining stress of :func:`lab_features`)
-OPTIONAL_TARGETS = {"poisson": "ucs", "bts": "bts", "sigma1": "triaxial"}
+OPTIONAL_TARGETS = {"poisson": "ucs", "bts": "bts", "sigma1": "triaxial", "ci_ratio": "ucs"}
 
 #: the CI size's settings, config/ci.yaml's (a --configfile given on the command line
 #: replaces the profile's config/ci.yaml, so the rock's file carries them itself)
@@ -185,7 +185,8 @@ def rock_config(lab_path, *, name=None, size="default", scaling=None, targets=RE
         "# fitted by the calibration (SI units)",
         "targets:",
     ]
-    units = {"ucs": "Pa", "young": "Pa", "bts": "Pa", "poisson": "1", "sigma1": "Pa"}
+    units = {"ucs": "Pa", "young": "Pa", "bts": "Pa", "poisson": "1", "sigma1": "Pa",
+             "ci_ratio": "1"}
     lines += [f"  {key}: {_number(features[key][0])}    # {units[key]}" for key in targets]
     lines += ["# lab standard deviations (null: not in the data; relative errors then)",
               "target_sd:"]

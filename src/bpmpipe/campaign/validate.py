@@ -58,7 +58,14 @@ from scipy import stats
 
 from bpmpipe.campaign.collect import STATUS_DONE
 from bpmpipe.campaign.fit import response_data
-from bpmpipe.campaign.layout import BASE_TEST, RESPONSES, TEST_RESPONSES
+from bpmpipe.campaign.layout import (
+    BASE_TEST,
+    DERIVED_RESPONSES,
+    RESPONSES,
+    TEST_OF,
+    TEST_RESPONSES,
+    derived_value,
+)
 from bpmpipe.campaign.optimize import planned_extreme_runs, read_optimum
 from bpmpipe.data.runfile import read_run, run_parameters
 from bpmpipe.errors import InputError
@@ -131,9 +138,14 @@ def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEF
                                "exit_code": int(ds.attrs.get("exit_code", -1)),
                                "reason": str(ds.attrs.get("failure_message", ""))})
                 continue
-            for response, variable in TEST_RESPONSES.get(test, {}).items():
-                value = float(ds[variable]) if variable in ds else math.nan
-                if response in observed and math.isfinite(value):
+            variables = {name: float(ds[name]) for name in ds.data_vars
+                         if ds[name].ndim == 0 and np.issubdtype(ds[name].dtype, np.number)}
+            for response in observed:
+                if TEST_OF[response] != test:
+                    continue
+                value = (derived_value(response, variables) if response in DERIVED_RESPONSES
+                         else variables.get(RESPONSES[response], math.nan))
+                if math.isfinite(value):
                     observed[response][int(seed)] = value
 
     responses = {}

@@ -23,6 +23,7 @@ import yaml
 from bpmpipe.campaign import launch
 from bpmpipe.campaign.layout import (
     BASE_TEST,
+    DERIVED_RESPONSES,
     OTHER_TESTS,
     RESPONSES,
     TEST_RESPONSES,
@@ -155,6 +156,10 @@ def register(subparsers):
                        help="keep the full quadratic model (no backward elimination)")
         p.add_argument("--p-to-remove", type=float, default=0.05, metavar="P",
                        help="elimination threshold p-value, in (0, 1) (default 0.05)")
+        p.add_argument("--derived", action="append", default=[],
+                       choices=tuple(DERIVED_RESPONSES), metavar="RESPONSE",
+                       help="a derived response to fit too, e.g. ci_ratio (sigma_ci / UCS; a "
+                            "campaign fits it when it is a target); repeatable")
 
     p = command("optimize", "calibrate: factor settings that hit the targets (optimum.json)",
                 cmd_optimize)
@@ -374,7 +379,8 @@ def _fits(args, summary):
     layout = CampaignLayout.containing(args.summary, summary)
     dataset = read_dataset(args.dataset)
     fits = fit_campaign(dataset, transforms=dict(args.transform),
-                        eliminate=not args.no_eliminate, p_to_remove=args.p_to_remove)
+                        eliminate=not args.no_eliminate, p_to_remove=args.p_to_remove,
+                        derived=args.derived)
     return layout, fits
 
 
