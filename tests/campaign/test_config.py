@@ -187,9 +187,14 @@ def test_a_target_of_a_test_the_design_does_not_run_names_the_test_to_add(defaul
     ({"design": {"tests": ["ucs", "envelope"]}},
      "design.tests.1 = 'envelope': one of ucs, bts, triaxial"),
     ({"fit": {"transform": {"bts": "log"}}},
-     "fit.transform.bts: for a response this campaign does not fit (design.tests = ['ucs'])"),
-    ({"validation": {"tolerance": {"bts": 0.2}}},
-     "validation.tolerance.bts: for a response this campaign does not measure"),
+     "fit.transform.bts: for a response this campaign does not fit: design.tests = ['ucs'] "
+     "does not run the bts test"),
+    ({"validation": {"tolerance": {"sigma1": 0.2}}},
+     "validation.tolerance.sigma1: for a response this campaign does not fit: design.tests = "
+     "['ucs'] does not run the triaxial test"),
+    ({"fit": {"transform": {"ci_ratio": "log"}}},
+     "fit.transform.ci_ratio: for a response this campaign does not fit: it is fitted only "
+     "when it is a target (targets.ci_ratio)"),
 ])
 def test_settings_of_a_test_the_campaign_does_not_run_are_refused(default_config, change,
                                                                   message):
@@ -219,8 +224,14 @@ def test_a_campaign_without_other_tests_keeps_its_arguments(default_config):
     and validation arguments, hence its finished jobs, stay as they were)."""
     campaign = validate_config(default_config, SCHEMA)
     assert campaign.tests == ("ucs",)
-    assert "bts" not in campaign.fit["transform"]
-    assert "bts" not in campaign.validation["tolerance"]
+    for name in ("bts", "sigma1", "ci_ratio"):
+        assert name not in campaign.fit["transform"]
+        assert name not in campaign.validation["tolerance"]
+    # the record of config/campaign.yaml is what it was before design.tests existed
+    assert "tests" not in campaign.record()["design"]
+    assert "tests" in campaign.config["design"]
+    default_config["design"]["tests"] = ["ucs", "bts"]
+    assert validate_config(default_config, SCHEMA).record()["design"]["tests"] == ["ucs", "bts"]
 
 
 def test_a_feature_is_fitted_or_diagnostic_not_both(default_config):

@@ -128,7 +128,8 @@ def test_init_refuses_a_target_the_lab_data_lack_or_no_test_measures(tmp_path, f
     assert not out.exists()
 
 
-#: the far rock with two triaxial tests at 5 MPa and one at 10 MPa
+#: the far rock with two triaxial tests at 5 MPa, one at 10 MPa and a stated mean and sd
+#: (no replicate count) at 15 MPa
 FAR_ROCK_TRIAXIAL = FAR_ROCK + """\
   - id: far-tx5a
     test: triaxial
@@ -142,6 +143,10 @@ FAR_ROCK_TRIAXIAL = FAR_ROCK + """\
     test: triaxial
     confining: 10
     results: {sigma1: 75}
+  - id: far-tx15
+    test: triaxial
+    confining: 15
+    results: {sigma1: {mean: 90, sd: 4}}
 """
 
 

@@ -146,3 +146,42 @@ def test_set_arguments_are_exact():
     assert arguments == ["--set", f"bond.cohesion={value!r}", "--set",
                          "contact.effective_modulus=null"]
     assert float(arguments[1].split("=")[1]) == value
+
+
+#: a tiny specimen and a quick loading (the CI campaign's settings at resolution 6)
+TINY_PHYSICS = {"specimen": {"resolution": 6.0},
+                "test": {"strain_per_transit": 1.32e-4, "relax_steps": 500,
+                         "confining_stress": 5.0e6}}
+
+
+@pytest.mark.parametrize(("test", "shape", "response"),
+                         [("bts", "disc", "bts_pa"), ("triaxial", "cylinder", "sigma1_peak_pa")])
+def test_a_campaign_runs_the_other_tests_on_their_specimens(tmp_path, test, shape, response):
+    """`simulate --test` on a real specimen: the run file is of that test, records the
+    specimen's shape (the physics file says cylinder: the UCS test's), and measures."""
+    import yaml
+
+    config = tmp_path / "physics.yaml"
+    config.write_text(yaml.safe_dump(TINY_PHYSICS))
+    specimen = tmp_path / f"{shape}.nc"
+    bpmpipe = str(Path(sys.executable).parent / "bpmpipe")
+    made = subprocess.run([bpmpipe, "genesis", "--config", str(config), "--seed", "2",
+                           "--set", f"specimen.shape={shape}", "--out", str(specimen)],
+                          capture_output=True, text=True, timeout=300)
+    assert made.returncode == 0, made.stderr[-2000:]
+    out = tmp_path / "runs" / test / "f01.nc"
+    out.parent.mkdir(parents=True)
+    done = subprocess.run([sys.executable, "-m", "bpmpipe.campaign", "simulate", "--test", test,
+                           "--config", str(config), "--specimen", str(specimen), "--seed", "2",
+                           "--set", "bond.cohesion=1.5e8", "--out", str(out)],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    ds = read_run(out)
+    assert ds.attrs["test"] == test
+    params = run_parameters(ds)
+    assert params["specimen.shape"] == shape and params["bond.cohesion"] == 1.5e8
+    assert params["specimen.seed"] == 2
+    assert float(ds[response]) > 0
+    if test == "triaxial":
+        assert float(ds["confining_pa"]) == 5.0e6
+        assert float(ds[response]) > 5.0e6

@@ -161,7 +161,11 @@ def test_the_brazilian_test_is_fitted_and_its_failed_run_left_out_of_its_fit_onl
     _, layout = brazilian
     summary = json.loads(Path(layout.fit_summary).read_text())
     assert list(summary) == ["ucs", "young", "poisson", "bts", "sigma1", "ci_ratio"]
-    assert summary["ucs"]["excluded_runs"] == []
+    for response in ("ucs", "young", "poisson", "sigma1", "ci_ratio"):
+        assert summary[response]["excluded_runs"] == [], response
+    # sigma_ci / UCS is computed from its parts, which every dataset holds
+    assert "ci_ratio" not in read_dataset(layout.dataset)
+    assert summary["ci_ratio"]["variable"] == "sigma_ci_pa / ucs_pa"
     assert summary["bts"]["excluded_runs"] == [
         {"run": "a05", "reason": "bts run failed: simulation failed: the disc split at the "
                                  "jaws"}]
@@ -190,8 +194,24 @@ def test_bts_and_the_triaxial_peak_as_targets_are_hit_and_validated(brazilian):
     assert len(sigma1["observed"]) == len(validation["seeds"])
     for member in validation["extremes"].values():  # the extremes run the UCS test only
         assert member["observed"]["bts"] == {} and member["mean"]["bts"] is None
+        assert member["mean"]["ci_ratio"] == pytest.approx(0.45, rel=0.2)  # a UCS response
     page = Path(layout.report).read_text()
     assert "<section id='response-bts'>" in page and "<section id='response-sigma1'>" in page
+
+
+def test_validate_refuses_a_run_file_given_as_another_test(brazilian, tmp_path, capsys):
+    campaign, layout = brazilian
+    seeds = planned_seeds(layout.optimum)
+    out = tmp_path / "validation.json"
+    ucs_runs = [layout.validation_run(s) for s in seeds]
+    code = main(["validate", "--optimum", layout.optimum,
+                 "--models", *[layout.model(r) for r in campaign.responses],
+                 "--seeds", *map(str, seeds), "--runs", *ucs_runs, "--bts-runs", *ucs_runs,
+                 "--triaxial-runs", *[layout.validation_run(s, "triaxial") for s in seeds],
+                 "--out", str(out)])
+    assert code == 2
+    assert "a run file of the bts test; it is of the ucs test" in capsys.readouterr().err
+    assert not out.exists()
 
 
 def test_progress_counts_every_test_of_every_run(brazilian):

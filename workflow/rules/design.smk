@@ -10,7 +10,7 @@ rule campaign_config:
     output:
         L.record,
     params:
-        json=as_json(CAMPAIGN.config),
+        json=as_json(CAMPAIGN.record()),
     log:
         L.log("campaign_config"),
     shell:

@@ -29,8 +29,6 @@ curves along ``run`` x ``strain``
     ``curve_axial_stress``, ``curve_lateral_strain``, ``curve_breaks_tension``,
     ``curve_breaks_shear``: each run's curve linearly interpolated onto the grid up to
     the run's final strain, NaN after it.
-derived responses along ``run``
-    ``ci_ratio`` (sigma_ci / UCS), NaN where sigma_ci was not determinable.
 attributes
     ``campaign``, ``factors_json`` (design order), ``factor_levels_json`` (natural values
     at coded -1/+1), ``tests_json`` (the tests of every design run), ``alpha``,
@@ -46,13 +44,7 @@ import xarray as xr
 
 import bpmpipe
 from bpmpipe.campaign.design import axial_distance_of, factor_names, unit_levels_of
-from bpmpipe.campaign.layout import (
-    BASE_TEST,
-    DERIVED_RESPONSES,
-    TEST_RESPONSES,
-    dataset_variable,
-    derived_value,
-)
+from bpmpipe.campaign.layout import BASE_TEST, TEST_RESPONSES, dataset_variable
 from bpmpipe.data.atomic import atomic_path
 from bpmpipe.data.netcdf import load_netcdf
 from bpmpipe.data.runfile import CURVE_META, RESPONSE_META, read_run, run_parameters
@@ -81,9 +73,6 @@ PROVENANCE = {
     "created_utc": (str, "time the run file was written (UTC, ISO 8601)"),
     "ranks": (np.int64, "MPI ranks of the run"),
 }
-
-#: the long name of each derived response in the dataset
-DERIVED_LONG_NAMES = {"ci_ratio": "crack initiation stress (lateral strain response) / UCS"}
 
 #: relative tolerance of the check that a run file was made with its design values
 PARAMETER_RTOL = 1e-9
@@ -161,10 +150,6 @@ def collect_runs(design, run_paths, *, campaign, strain_points=DEFAULT_STRAIN_PO
 
     data = _status_variables(runs, BASE_TEST)
     data.update(_run_variables(runs, BASE_TEST))
-    for name, (test, *_parts) in DERIVED_RESPONSES.items():
-        if test == BASE_TEST:
-            data[name] = (("run",), np.array([derived_value(name, r["responses"]) for r in runs]),
-                          {"units": "1", "long_name": DERIVED_LONG_NAMES[name]})
     for test, paths in test_runs.items():
         others = [_read_checked(paths[row["run_id"]], row, factors, test)
                   for _, row in design.iterrows()]
@@ -230,6 +215,7 @@ def _read_checked(path, row, factors, test):
     """Status, responses, provenance and curves of one run file, checked against its row
     and its test."""
     ds = read_run(path)
+    label = "run" if test == BASE_TEST else f"{test} run"
     made_by = str(ds.attrs.get("test", BASE_TEST))
     if made_by != test:
         raise InputError(f"{test} run {row['run_id']}", path,
@@ -239,12 +225,12 @@ def _read_checked(path, row, factors, test):
         made, wanted = params.get(name), float(row[name])
         if made is None or not math.isclose(float(made), wanted, rel_tol=PARAMETER_RTOL):
             raise InputError(
-                f"run {row['run_id']}", path,
+                f"{label} {row['run_id']}", path,
                 f"a run file made with the design values; it has {name} = {made!r}, the "
                 f"design {wanted!r} (a stale file: delete it and rerun the campaign)")
     seed = ds.attrs.get("seed")
     if seed is not None and int(seed) != int(row["seed"]):
-        raise InputError(f"run {row['run_id']}", path,
+        raise InputError(f"{label} {row['run_id']}", path,
                          f"a run file on seed {int(row['seed'])} as the design says; it has "
                          f"seed {int(seed)} (a stale file: delete it and rerun the campaign)")
     status = str(ds.attrs.get("status", STATUS_DONE))

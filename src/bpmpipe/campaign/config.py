@@ -29,6 +29,7 @@ import jsonschema
 from bpmpipe.campaign.design import design_table, validation_seeds
 from bpmpipe.campaign.layout import (
     BASE_TEST,
+    DERIVED_RESPONSES,
     EFFECT_SECTION,
     PHYSICS_SECTIONS,
     RESPONSES,
@@ -148,6 +149,16 @@ class Campaign:
         """
         return validation_seeds(self.design_table(), pool_size(self.validation),
                                 self.validation["first_seed"])
+
+    def record(self):
+        """The configuration as ``config/campaign.yaml`` records it: :attr:`config`, with
+        ``design.tests`` left out when it is the UCS test alone (the record, and so every
+        job that reads it, stays what it was before campaigns could run other tests;
+        readers take a missing ``design.tests`` as the UCS test)."""
+        recorded = copy.deepcopy(self.config)
+        if self.tests == (BASE_TEST,):
+            recorded["design"].pop(DESIGN_TESTS_KEY, None)
+        return recorded
 
     def split(self):
         """The split of the lab features: what is fitted and what is diagnostic."""
@@ -328,14 +339,15 @@ def _semantic_checks(config):
                 f"targets.{name} = {value!r}: no virtual test of a campaign measures {name} "
                 "yet (the design runs' tests give " + ", ".join(RESPONSES) + "); give it "
                 "under diagnostic: so the gap diagnosis compares it")
-    for name in config["fit"]["transform"]:
-        if name not in fitted:
-            problems.append(f"fit.transform.{name}: for a response this campaign does not fit "
-                            f"(design.tests = {tests!r})")
-    for name in config["validation"]["tolerance"]:
-        if name not in fitted:
-            problems.append(f"validation.tolerance.{name}: for a response this campaign does "
-                            f"not measure (design.tests = {tests!r})")
+    for key, names in (("fit.transform", config["fit"]["transform"]),
+                       ("validation.tolerance", config["validation"]["tolerance"])):
+        for name in names:
+            if name in fitted:
+                continue
+            why = (f"it is fitted only when it is a target (targets.{name})"
+                   if name in DERIVED_RESPONSES else
+                   f"design.tests = {tests!r} does not run the {TEST_OF.get(name, '?')} test")
+            problems.append(f"{key}.{name}: for a response this campaign does not fit: {why}")
     for name, value in config["diagnostic"].items():
         if name in config["targets"] and value is not None:
             problems.append(f"diagnostic.{name}: also a target; a lab feature is fitted "

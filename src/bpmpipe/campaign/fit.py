@@ -1,8 +1,8 @@
 """Response surfaces of a campaign: fit, tables, model files, figures, sensitivity.
 
 Each response the dataset's tests measure (:func:`bpmpipe.campaign.layout.campaign_responses`:
-UCS, E and nu from the UCS test; BTS when the design runs have a Brazilian test) is
-fitted with
+UCS, E and nu from the UCS test; BTS and the triaxial peak sigma1 when the design runs
+have a Brazilian or triaxial test; sigma_ci / UCS when it is a target) is fitted with
 :func:`bpmpipe.rsm.fit_response_surface`, the packing seed of each run as a random
 effect (:mod:`bpmpipe.rsm.packing`), to the runs that are done and have a finite
 value of it; failed runs and runs without the response are left out and listed in the
@@ -23,11 +23,13 @@ from bpmpipe.campaign.collect import (
 )
 from bpmpipe.campaign.layout import (
     BASE_TEST,
+    DERIVED_RESPONSES,
     FIT_FIGURES,
     SENSITIVITY_FIGURES,
     TEST_OF,
     campaign_responses,
     dataset_variable,
+    derived_value,
     response_variable,
 )
 from bpmpipe.data.atomic import atomic_path, write_text_atomic
@@ -54,6 +56,29 @@ SEED_PAPER_FINDINGS = {
 SIGNIFICANCE = 0.05
 
 
+def response_values(dataset, response):
+    """The values of one response over every run of a campaign dataset (a derived one
+    computed from its parts, :func:`bpmpipe.campaign.layout.derived_value`).
+
+    Raises
+    ------
+    InputError
+        If the dataset lacks a variable the response needs.
+    """
+    derived = response in DERIVED_RESPONSES
+    if derived:
+        test, *parts = DERIVED_RESPONSES[response]
+        names = {part: dataset_variable(test, part) for part in parts}
+    else:
+        names = {response: response_variable(response)}
+    missing = [name for name in names.values() if name not in dataset]
+    if missing:
+        raise InputError(f"fit of {response}", ", ".join(missing),
+                         "a campaign dataset holding it (collect the runs again)")
+    columns = {part: dataset[name].to_numpy().astype(float) for part, name in names.items()}
+    return derived_value(response, columns) if derived else columns[response]
+
+
 def response_data(dataset, response):
     """Coded settings and values of one response over the runs that can be fitted.
 
@@ -68,7 +93,7 @@ def response_data(dataset, response):
     factors = dataset_factors(dataset)
     test = TEST_OF[response]
     which = "" if test == BASE_TEST else f"{test} "
-    values = dataset[response_variable(response)].to_numpy().astype(float)
+    values = response_values(dataset, response)
     status = dataset[dataset_variable(test, "status")].to_numpy().astype(str)
     messages = dataset[dataset_variable(test, "failure_message")].to_numpy().astype(str)
     runs = dataset["run"].to_numpy().astype(str)

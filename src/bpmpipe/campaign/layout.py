@@ -9,10 +9,11 @@ from :class:`CampaignLayout`, so a file is named in one place only::
         config/campaign.yaml       the whole validated configuration (the record)
         design.csv                 the CCD: run id, point type, coded and natural values, seed
         warmup.json                numba cache warm-up (`bpmpipe warmup`, before the fan-out)
-        specimens/seed_<s>.nc      one packing per seed (the UCS cylinder)
+        specimens/seed_<s>.nc      one packing per seed (the cylinder: UCS and triaxial tests)
         specimens/disc_<s>.nc      one Brazilian disc per seed (campaigns with a BTS test)
         runs/<run id>.nc           one virtual UCS test per design point
-        runs/<test>/<run id>.nc    the design point's other tests of design.tests (bts, triaxial)
+        runs/<test>/<run id>.nc    the design point's other tests of design.tests (bts,
+                                   triaxial; <run id>.failed.json as for the UCS runs)
         runs/<run id>.failed.json  why the last attempt of a run failed (retried on rerun)
         campaign.nc                all design runs in one dataset (dimension ``run``)
         fit/                       ANOVA, coefficient, statistics, diagnostics tables; plots
@@ -31,9 +32,10 @@ the campaign launcher, ``.snakemake/bpmpipe-campaign.lock`` (see
 :mod:`bpmpipe.campaign.launch`).
 """
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 #: the virtual tests a campaign can run at each design point (``design.tests``), each
 #: with the responses it gives (name -> run-file variable); the UCS test is always run
@@ -60,7 +62,7 @@ TEST_SHAPES = {"ucs": "cylinder", "bts": "disc", "triaxial": "cylinder"}
 DERIVED_RESPONSES = {"ci_ratio": ("ucs", "sigma_ci_pa", "ucs_pa")}
 
 #: every response a campaign can fit, by name, with the run-file variable holding each
-#: (a derived response's variable is its name: collect and validate compute it)
+#: (a derived response's is its name: the fit and validate compute it from its parts)
 RESPONSES = {**{name: variable for responses in TEST_RESPONSES.values()
                 for name, variable in responses.items()},
              **{name: name for name in DERIVED_RESPONSES}}
@@ -79,16 +81,23 @@ def campaign_responses(tests, targets=()):
 
 
 def derived_value(response, values):
-    """A derived response from a mapping of its test's run-file variables (NaN when a
-    part is missing, not finite, or the denominator is 0)."""
+    """A derived response from a mapping of its test's variables (floats or arrays):
+    NaN where a part is missing or not finite, or the denominator is 0."""
     _test, numerator, denominator = DERIVED_RESPONSES[response]
-    top, bottom = float(values.get(numerator, math.nan)), float(values.get(denominator, math.nan))
-    return top / bottom if math.isfinite(top) and math.isfinite(bottom) and bottom else math.nan
+    top = np.asarray(values.get(numerator, np.nan), dtype=float)
+    bottom = np.asarray(values.get(denominator, np.nan), dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = top / bottom
+    return np.where(np.isfinite(ratio), ratio, np.nan)
 
 
 def response_variable(response):
     """Name in the campaign dataset of a fitted response (``ucs_pa``, ``bts_pa``,
-    ``triaxial_sigma1_peak_pa``)."""
+    ``triaxial_sigma1_peak_pa``); for a derived one, the ratio of its variables
+    (``sigma_ci_pa / ucs_pa``), which the dataset holds and the fit divides."""
+    if response in DERIVED_RESPONSES:
+        test, numerator, denominator = DERIVED_RESPONSES[response]
+        return f"{dataset_variable(test, numerator)} / {dataset_variable(test, denominator)}"
     return dataset_variable(TEST_OF[response], RESPONSES[response])
 
 

@@ -36,8 +36,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 import bpmpipe
-from bpmpipe.campaign.collect import read_dataset
-from bpmpipe.campaign.config import campaign_tests
+from bpmpipe.campaign.collect import dataset_tests, read_dataset
 from bpmpipe.campaign.design import factor_names, read_design
 from bpmpipe.campaign.layout import (
     BASE_TEST,
@@ -49,7 +48,12 @@ from bpmpipe.campaign.layout import (
     campaign_responses,
 )
 from bpmpipe.campaign.optimize import read_optimum
-from bpmpipe.campaign.tracking import dataset_outcome, file_outcome, runs_frame
+from bpmpipe.campaign.tracking import (
+    dataset_outcome,
+    file_outcome,
+    recorded_tests,
+    tests_frame,
+)
 from bpmpipe.data.atomic import write_text_atomic
 from bpmpipe.data.runfile import read_run
 from bpmpipe.data.yamlio import load_yaml
@@ -221,8 +225,7 @@ def recorded_responses(layout):
     """The responses the campaign of ``layout`` fits, from its recorded configuration
     (``config/campaign.yaml``: ``design.tests`` and ``targets``)."""
     record = (load_yaml(Path(layout.record)) if Path(layout.record).exists() else {}) or {}
-    return campaign_responses(campaign_tests(record.get("design", {})),
-                              record.get("targets", {}))
+    return campaign_responses(recorded_tests(layout), record.get("targets") or {})
 
 
 def report_input_files(layout, seeds, responses=None):
@@ -326,11 +329,11 @@ def _section(name, parts):
 
 def _run_table(layout, design, dataset, seeds, optimum):
     """The run table of ``bpmpipe runs``, from the dataset and the validation runs."""
-    design_outcomes = {run_id: dataset_outcome(dataset.sel(run=run_id))
-                       for run_id in design["run_id"]}
     pick = (optimum["pick"].get("natural") or {}) if optimum["reachable"] else {}
-    validation_outcomes = {seed: file_outcome(layout.validation_run(seed)) for seed in seeds}
-    return runs_frame(design, design_outcomes, seeds, pick, validation_outcomes)
+    return tests_frame(
+        design, seeds, pick, dataset_tests(dataset),
+        lambda run_id, test, columns: dataset_outcome(dataset.sel(run=run_id), test, columns),
+        lambda seed, test, columns: file_outcome(layout.validation_run(seed, test), columns))
 
 
 def _answers(optimum, validation):
@@ -485,8 +488,9 @@ def _runs_section(runs):
     parts = ["<h2>Run status</h2>", f"<p>{len(runs)} runs: {_e(text)}.</p>"]
     if len(failed):
         parts += ["<p class='bad'>Failed runs:</p><ul>"]
-        parts += [f"<li><b>{_e(row['run'])}</b> ({_e(row['point_type'])}, seed "
-                  f"{row['seed']}): {_e(row['reason'])}</li>" for _, row in failed.iterrows()]
+        parts += [f"<li><b>{_e(row['run'])}</b> ({_e(row.get('test', 'ucs'))} test, "
+                  f"{_e(row['point_type'])}, seed {row['seed']}): {_e(row['reason'])}</li>"
+                  for _, row in failed.iterrows()]
         parts += ["</ul>"]
     classes = ["failed" if s == "failed" else "" for s in runs["status"]]
     return parts + [f"<details><summary>Run table ({len(runs)} runs)</summary>",
@@ -729,7 +733,8 @@ def _validation_section(validation):
     parts += _extremes_parts(validation)
     if validation["failed_runs"]:
         parts += ["<p class='bad'>Failed validation runs:</p><ul>"]
-        parts += [f"<li>seed {f['seed']} (exit {f['exit_code']}): {_e(f['reason'])}</li>"
+        parts += [f"<li>seed {f['seed']}, {_e(f.get('test', 'ucs'))} test (exit "
+                  f"{f['exit_code']}): {_e(f['reason'])}</li>"
                   for f in validation["failed_runs"]]
         parts += ["</ul>"]
     return parts

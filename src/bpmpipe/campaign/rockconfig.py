@@ -14,9 +14,11 @@ scaled by the targets).  Every other setting (design, fit, optimiser, validation
 physics) is the default campaign's: the file is merged over ``config/config.yaml``.
 
 The lab data's UCS and E (with their sd) are the targets by default (the seed method's);
-``targets`` adds Poisson's ratio or the BTS (the campaign then runs a Brazilian test per
-design point: ``design.tests``).  Every other feature the data hold (Poisson's ratio,
-BTS, sigma_ci / UCS, the envelope's friction angle) is diagnostic: the split the gap
+``targets`` adds Poisson's ratio, sigma_ci / UCS, the BTS or the triaxial peak sigma1
+(for the last two the campaign runs a Brazilian or triaxial test per design point,
+``design.tests``, the triaxial one at the lab's confining stress,
+``test.confining_stress``).  Every other feature the data hold (Poisson's ratio, BTS,
+sigma_ci / UCS, the envelope's friction angle) is diagnostic: the split the gap
 diagnosis reads.
 """
 
@@ -24,6 +26,7 @@ import re
 import textwrap
 from pathlib import Path
 
+from bpmpipe.campaign.layout import BASE_TEST, TEST_OF, TEST_RESPONSES
 from bpmpipe.data.atomic import write_text_atomic
 from bpmpipe.errors import FileInputError, InputError
 from bpmpipe.lab.labdata import read_labdata
@@ -48,9 +51,13 @@ DIAGNOSTIC_FEATURES = ("poisson", "bts", "ci_ratio", "friction_angle")
 #: the targets every campaign fits (the seed method's)
 REQUIRED_TARGETS = ("ucs", "young")
 
-#: the features that may be targets besides those, each with the test measuring it
-#: (``sigma1``: the triaxial peak at the confining stress of :func:`lab_features`)
-OPTIONAL_TARGETS = {"poisson": "ucs", "bts": "bts", "sigma1": "triaxial", "ci_ratio": "ucs"}
+#: the targets in Pa (the others are ratios), for the comments of the file
+STRESS_TARGETS = ("ucs", "young", "bts", "sigma1")
+
+#: the features that may be targets besides those (``sigma1``: the triaxial peak at the
+#: confining stress of :func:`lab_features`; each measured by the test
+#: :data:`bpmpipe.campaign.layout.TEST_OF` names)
+OPTIONAL_TARGETS = ("poisson", "bts", "sigma1", "ci_ratio")
 
 #: the CI size's settings, config/ci.yaml's (a --configfile given on the command line
 #: replaces the profile's config/ci.yaml, so the rock's file carries them itself)
@@ -80,9 +87,9 @@ def lab_features(path):
     features : dict[str, tuple[float, float or None]]
         ``ucs`` and ``young`` always; ``poisson``, ``bts``, ``ci_ratio`` (sigma_ci / UCS),
         ``friction_angle`` (of the Mohr-Coulomb envelope), whichever the data hold; and
-        ``sigma1``, the triaxial peak of the confining stress with most specimens (the
-        highest of those tied: the most leverage on the friction), with it ``sigma3``
-        (that stress, as (value, None)).
+        ``sigma1``, the triaxial peak of the confining stress with most specimen entries
+        (the highest of those tied: the most leverage on the friction), with it
+        ``sigma3`` (that stress, as (value, None)).
     rock : str
 
     Raises
@@ -115,7 +122,7 @@ def lab_features(path):
     peaks = [g for g in summary["groups"] if g["test"] == "triaxial"
              and g["quantity"] == "sigma1" and g["confining_pa"]]
     if peaks:
-        chosen = max(peaks, key=lambda g: (g["n"], g["confining_pa"]))
+        chosen = max(peaks, key=lambda g: (g["entries"], g["confining_pa"]))
         features["sigma1"] = (float(chosen["mean"]), chosen["sd"])
         features["sigma3"] = (float(chosen["confining_pa"]), None)
     return features, data.rock
@@ -158,7 +165,8 @@ def rock_config(lab_path, *, name=None, size="default", scaling=None, targets=RE
                              + ", ".join(OPTIONAL_TARGETS))
         if target not in features:
             raise FileInputError("lab", lab_path, f"a {target} result (asked for as a target)")
-    tests = ["ucs"] + sorted({OPTIONAL_TARGETS.get(t, "ucs") for t in targets} - {"ucs"})
+    tests = [test for test in TEST_RESPONSES if test == BASE_TEST
+             or any(TEST_OF[target] == test for target in targets)]
     name = name or _slug(rock) + ("_ci" if size == "ci" else "")
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
         raise InputError("name", name, "letters, digits, '_', '.', '-' (a folder name)")
@@ -185,9 +193,8 @@ def rock_config(lab_path, *, name=None, size="default", scaling=None, targets=RE
         "# fitted by the calibration (SI units)",
         "targets:",
     ]
-    units = {"ucs": "Pa", "young": "Pa", "bts": "Pa", "poisson": "1", "sigma1": "Pa",
-             "ci_ratio": "1"}
-    lines += [f"  {key}: {_number(features[key][0])}    # {units[key]}" for key in targets]
+    lines += [f"  {key}: {_number(features[key][0])}"
+              + ("    # Pa" if key in STRESS_TARGETS else "") for key in targets]
     lines += ["# lab standard deviations (null: not in the data; relative errors then)",
               "target_sd:"]
     lines += [f"  {key}: {_number(features[key][1]) if features[key][1] else 'null'}"

@@ -23,7 +23,13 @@ import pandas as pd
 from bpmpipe.campaign.collect import STATUS_DONE
 from bpmpipe.campaign.config import campaign_tests, pool_size
 from bpmpipe.campaign.design import factor_names, read_design, validation_seeds
-from bpmpipe.campaign.layout import BASE_TEST, CampaignLayout, failure_record
+from bpmpipe.campaign.layout import (
+    BASE_TEST,
+    TEST_RESPONSES,
+    CampaignLayout,
+    dataset_variable,
+    failure_record,
+)
 from bpmpipe.campaign.optimize import (
     extreme_settings,
     planned_extreme_runs,
@@ -50,9 +56,6 @@ STAGE_FILES = {
 RESPONSE_COLUMNS = {"ucs_mpa": ("ucs_pa", 1e-6), "young_gpa": ("young_pa", 1e-9),
                     "poisson": ("poisson", 1.0), "wall_s": ("wall_s", 1.0)}
 
-#: the columns of the other tests' responses (only in a campaign that runs the test)
-OTHER_TEST_COLUMNS = {"bts": {"bts_mpa": ("bts_pa", 1e-6)},
-                      "triaxial": {"sigma1_mpa": ("sigma1_peak_pa", 1e-6)}}
 
 
 def run_table(root):
@@ -84,42 +87,70 @@ def run_table(root):
     if not Path(layout.root).is_dir():
         raise FileInputError("campaign", root, "no such folder")
     design = read_design(layout.design)
-    design_outcomes = {run_id: _outcome(layout.run(run_id), layout.failure(run_id))
-                       for run_id in design["run_id"]}
     seeds, pick = validation_plan(layout, design)
-    validation_outcomes = {seed: _outcome(layout.validation_run(seed),
-                                          layout.validation_failure(seed)) for seed in seeds}
     extremes = [(end, seed, extreme_settings(layout.optimum, end),
                  _outcome(layout.extreme_run(end, seed),
                           failure_record(layout.extreme_run(end, seed))))
                 for end, seed in _planned_extremes(layout)]
-    table = runs_frame(design, design_outcomes, seeds, pick, validation_outcomes, extremes)
-    other_tests = [t for t in _recorded_tests(layout) if t != BASE_TEST]
+
+    def design_outcome(run_id, test, columns):
+        return _outcome(layout.run(run_id, test), layout.failure(run_id, test), columns)
+
+    def validation_outcome(seed, test, columns):
+        return _outcome(layout.validation_run(seed, test),
+                        layout.validation_failure(seed, test), columns)
+
+    return tests_frame(design, seeds, pick, recorded_tests(layout), design_outcome,
+                       validation_outcome, extremes)
+
+
+def tests_frame(design, seeds, pick, tests, design_outcome, validation_outcome, extremes=()):
+    """:func:`runs_frame` of every test of a campaign: the UCS test's rows, then, with
+    other tests, each one's, a ``test`` column after ``run``.
+
+    Parameters
+    ----------
+    design, seeds, pick, extremes
+        As for :func:`runs_frame` (the extremes run the UCS test only).
+    tests : Sequence[str]
+        The campaign's tests (:func:`recorded_tests`).
+    design_outcome, validation_outcome : callable
+        ``(run id or seed, test, columns)`` -> the outcome of that run (``columns``: the
+        test's response columns besides :data:`RESPONSE_COLUMNS`, None for UCS).
+    """
+    def frame(test, columns, with_extremes):
+        return runs_frame(design, {run_id: design_outcome(run_id, test, columns)
+                                   for run_id in design["run_id"]}, seeds, pick,
+                          {seed: validation_outcome(seed, test, columns) for seed in seeds},
+                          extremes if with_extremes else (), other_columns=columns)
+
+    table = frame(BASE_TEST, None, True)
+    other_tests = [test for test in tests if test != BASE_TEST]
     if not other_tests:
         return table
     parts = [table.assign(test=BASE_TEST)]
-    for test in other_tests:
-        columns = OTHER_TEST_COLUMNS[test]
-        outcomes = {run_id: _outcome(layout.run(run_id, test), layout.failure(run_id, test),
-                                     columns) for run_id in design["run_id"]}
-        validation = {seed: _outcome(layout.validation_run(seed, test),
-                                     layout.validation_failure(seed, test), columns)
-                      for seed in seeds}
-        parts.append(runs_frame(design, outcomes, seeds, pick, validation,
-                                other_columns=columns).assign(test=test))
+    parts += [frame(test, other_test_columns(test), False).assign(test=test)
+              for test in other_tests]
     table = pd.concat(parts, ignore_index=True)
     order = ["run", "test", *[c for c in table.columns if c not in ("run", "test", "reason")],
              "reason"]
     return table[order]
 
 
-def _recorded_tests(layout):
-    """The tests of the campaign record's ``design.tests`` (the UCS test without one)."""
+def other_test_columns(test):
+    """The run table's columns of a test's own responses: ``<response>_mpa``."""
+    return {f"{response}_mpa": (variable, 1e-6)
+            for response, variable in TEST_RESPONSES[test].items()}
+
+
+def recorded_tests(layout):
+    """The tests of the campaign record's ``design.tests`` (the UCS test without a record
+    or without the key)."""
     try:
-        record = load_yaml(Path(layout.record))
+        record = load_yaml(Path(layout.record)) or {}
     except FileNotFoundError:
-        return (BASE_TEST,)
-    return campaign_tests(record.get("design", {}))
+        record = {}
+    return campaign_tests(record.get("design") or {})
 
 
 def _planned_extremes(layout):
@@ -149,7 +180,7 @@ def runs_frame(design, design_outcomes, seeds, pick, validation_outcomes, extrem
         (end, seed, factor settings, outcome) of each run at an extreme of the solution
         family.
     other_columns : Mapping[str, tuple], optional
-        Response columns of another test (:data:`OTHER_TEST_COLUMNS`).
+        Response columns of another test (:func:`other_test_columns`).
     """
     factors = factor_names(design)
     rows = []
@@ -232,18 +263,20 @@ def file_outcome(run_path, columns=None):
     return outcome
 
 
-def dataset_outcome(run):
-    """Status, responses and reason of a design run from its entry in the dataset."""
-    outcome = _no_outcome()
-    if str(run["status"].item()) == STATUS_DONE:
+def dataset_outcome(run, test=BASE_TEST, columns=None):
+    """Status, responses and reason of a design run's ``test`` from its entry in the
+    dataset (``columns``: response columns besides :data:`RESPONSE_COLUMNS`)."""
+    outcome = _no_outcome(columns)
+    if str(run[dataset_variable(test, "status")].item()) == STATUS_DONE:
         outcome["status"] = "done"
-        for column, (variable, scale) in RESPONSE_COLUMNS.items():
-            if variable in run:
-                outcome[column] = float(run[variable]) * scale
+        for column, (variable, scale) in {**RESPONSE_COLUMNS, **(columns or {})}.items():
+            if dataset_variable(test, variable) in run:
+                outcome[column] = float(run[dataset_variable(test, variable)]) * scale
     else:
         outcome["status"] = "failed"
-        outcome["reason"] = _failure_reason(int(run["exit_code"].item()),
-                                            str(run["failure_message"].item()))
+        outcome["reason"] = _failure_reason(
+            int(run[dataset_variable(test, "exit_code")].item()),
+            str(run[dataset_variable(test, "failure_message")].item()))
     return outcome
 
 

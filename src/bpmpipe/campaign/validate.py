@@ -1,8 +1,8 @@
 """Validation of the calibrated parameters: fresh runs at the optimum against the prediction.
 
 ``validation.json`` holds, per response the campaign fits (``ucs``, ``young``,
-``poisson``, and ``bts`` when its design runs have a Brazilian test, which each validation
-seed then has too):
+``poisson``; ``bts`` and ``sigma1`` when its design runs have a Brazilian or triaxial
+test, which each validation seed then has too; ``ci_ratio`` when it is a target):
 
 ``target``
     The lab value (None for a response without a target).
@@ -63,7 +63,6 @@ from bpmpipe.campaign.layout import (
     DERIVED_RESPONSES,
     RESPONSES,
     TEST_OF,
-    TEST_RESPONSES,
     derived_value,
 )
 from bpmpipe.campaign.optimize import planned_extreme_runs, read_optimum
@@ -85,9 +84,10 @@ def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEF
     ----------
     optimum_path : str
         ``optimum.json``.
-    runs : Mapping[int, str or Sequence[str]]
-        Validation seed -> its run file, or the run files of its tests (a UCS test and,
-        when the campaign runs it, a Brazilian test; each file names its test).
+    runs : Mapping[int, str or Sequence[tuple[str, str]]]
+        Validation seed -> its UCS run file, or (test, run file) of each of its tests
+        (the UCS test and the campaign's other tests); a file of another test than the
+        one it is given as is refused.
     tolerances : Mapping[str, float]
         Response name -> acceptance bound on |mean / target - 1|.
     models : Mapping[str, ResponseSurface], optional
@@ -112,7 +112,8 @@ def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEF
     Raises
     ------
     InputError
-        If a run file was made at settings other than the pick (a stale file).
+        If a run file was made at settings other than the pick (a stale file), or is of
+        another test than the one it is given as.
     """
     optimum = read_optimum(optimum_path)
     if not optimum["reachable"]:
@@ -122,11 +123,14 @@ def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEF
     fitted = [response for response in RESPONSES if response in optimum["predictions"]]
     observed = {response: {} for response in fitted}
     failed = []
-    for seed, paths in sorted(runs.items()):
-        for path in [paths] if isinstance(paths, str | Path) else paths:
+    for seed, files in sorted(runs.items()):
+        for test, path in ([(BASE_TEST, files)] if isinstance(files, str | Path) else files):
             ds = read_run(path)
             params = run_parameters(ds)
-            test = str(ds.attrs.get("test", BASE_TEST))
+            made_by = str(ds.attrs.get("test", BASE_TEST))
+            if made_by != test:
+                raise InputError(f"{test} validation run on seed {seed}", path,
+                                 f"a run file of the {test} test; it is of the {made_by} test")
             for name, value in pick.items():
                 if not math.isclose(float(params[name]), float(value),
                                     rel_tol=PARAMETER_RTOL):
@@ -138,15 +142,8 @@ def validation_summary(optimum_path, runs, tolerances, models=None, *, alpha=DEF
                                "exit_code": int(ds.attrs.get("exit_code", -1)),
                                "reason": str(ds.attrs.get("failure_message", ""))})
                 continue
-            variables = {name: float(ds[name]) for name in ds.data_vars
-                         if ds[name].ndim == 0 and np.issubdtype(ds[name].dtype, np.number)}
-            for response in observed:
-                if TEST_OF[response] != test:
-                    continue
-                value = (derived_value(response, variables) if response in DERIVED_RESPONSES
-                         else variables.get(RESPONSES[response], math.nan))
-                if math.isfinite(value):
-                    observed[response][int(seed)] = value
+            for response, value in _measured(ds, test, observed).items():
+                observed[response][int(seed)] = value
 
     responses = {}
     for response in fitted:
@@ -237,10 +234,8 @@ def _extremes(optimum_path, optimum, extreme_runs, pick_observed):
                                  f"the member {value!r} (a stale file: delete it and rerun)")
         if ds.attrs.get("status", STATUS_DONE) != STATUS_DONE:
             continue
-        for response, variable in TEST_RESPONSES[BASE_TEST].items():
-            value = float(ds[variable]) if variable in ds else math.nan
-            if response in pick_observed and math.isfinite(value):
-                out[end]["observed"][response][str(seed)] = value
+        for response, value in _measured(ds, BASE_TEST, pick_observed).items():
+            out[end]["observed"][response][str(seed)] = value
     for entry in out.values():
         entry["mean"], entry["difference_to_pick"] = {}, {}
         for response, values in entry["observed"].items():
@@ -250,6 +245,22 @@ def _extremes(optimum_path, optimum, extreme_runs, pick_observed):
                 float(np.mean([values[str(s)] - pick_observed[response][s] for s in shared]))
                 if shared else None)
     return out
+
+
+def _measured(ds, test, responses):
+    """The finite values in run file ``ds`` (of ``test``) of those of ``responses`` that
+    test measures, a derived response computed from its parts."""
+    variables = {name: float(ds[name]) for name in ds.data_vars
+                 if ds[name].ndim == 0 and np.issubdtype(ds[name].dtype, np.number)}
+    measured = {}
+    for response in responses:
+        if TEST_OF[response] != test:
+            continue
+        value = (float(derived_value(response, variables)) if response in DERIVED_RESPONSES
+                 else variables.get(RESPONSES[response], math.nan))
+        if math.isfinite(value):
+            measured[response] = value
+    return measured
 
 
 def _scatter_checks(surface, optimum, values, target, tolerance, alpha, power):

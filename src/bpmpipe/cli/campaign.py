@@ -96,7 +96,7 @@ def register(subparsers):
 
     p = subparsers.add_parser(
         "simulate", formatter_class=raw,
-        help="one virtual test of a campaign (UCS or BTS), its outcome recorded",
+        help="one virtual test of a campaign (UCS, BTS or triaxial), its outcome recorded",
         description="Run `bpmpipe ucs`, `bts` or `triaxial` (under MPI_LAUNCHER -n RANKS "
                     "when RANKS > 1) and "
                     "record the outcome: a run file when done; a failure run file (status "
@@ -265,9 +265,9 @@ def register(subparsers):
                             "config/config.yaml) whose factor ranges are centred on the lab "
                             "targets by the model's measured scaling (UCS ~ k1 sigma_c, "
                             "E ~ k2 E_bar; bpmpipe.campaign.rockconfig).  UCS and E are the "
-                            "targets (--targets adds poisson, bts or sigma1; bts and sigma1 "
-                            "add a Brazilian or triaxial test to every design run); every "
-                            "other lab feature is "
+                            "targets (--targets adds poisson, ci_ratio, bts or sigma1; bts "
+                            "and sigma1 add a Brazilian or triaxial test to every design "
+                            "run); every other lab feature is "
                             "diagnostic.  Run it with `python -m bpmpipe.campaign run "
                             "--configfile OUT`.")
     p.add_argument("--lab", required=True, metavar="FILE",
@@ -282,7 +282,7 @@ def register(subparsers):
     p.add_argument("--targets", type=lambda text: [t for t in text.split(",") if t],
                    default=["ucs", "young"], metavar="NAMES",
                    help="comma-separated features to fit (default ucs,young; may add poisson, "
-                        "bts and sigma1, the triaxial peak)")
+                        "ci_ratio, bts and sigma1, the triaxial peak)")
     p.add_argument("--force", action="store_true", help="overwrite OUT")
 
     p = command("run", "run the campaign (Snakemake), one at a time in this folder",
@@ -445,14 +445,14 @@ def cmd_validate(args):
     if len(args.runs) != len(args.seeds) or len(set(args.seeds)) != len(args.seeds):
         raise InputError("--runs", " ".join(args.runs),
                          f"one run file per seed of --seeds ({len(args.seeds)} distinct)")
-    runs = {seed: [path] for seed, path in zip(args.seeds, args.runs, strict=True)}
+    runs = {seed: [(BASE_TEST, path)] for seed, path in zip(args.seeds, args.runs, strict=True)}
     for test in OTHER_TESTS:
         paths = getattr(args, f"{test}_runs")
         if paths and len(paths) != len(args.seeds):
             raise InputError(f"--{test}-runs", " ".join(paths),
                              f"one {test} run file per seed of --seeds ({len(args.seeds)})")
         for seed, path in zip(args.seeds if paths else [], paths, strict=True):
-            runs[seed].append(path)
+            runs[seed].append((test, path))
     models = read_models(args.models)
     dataset = None
     if args.dataset:

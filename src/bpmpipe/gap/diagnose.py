@@ -29,8 +29,9 @@ from pathlib import Path
 
 from bpmpipe.data.atomic import write_text_atomic
 from bpmpipe.data.jsonable import plain
+from bpmpipe.data.yamlio import load_yaml
 from bpmpipe.effects.registry import NUMERICAL
-from bpmpipe.effects.runs import feature_names, measure_setting
+from bpmpipe.effects.runs import VirtualTest, feature_names, measure_setting
 from bpmpipe.effects.signature import read_signature
 from bpmpipe.errors import InputError
 from bpmpipe.gap.attribute import attribute, fit_effect
@@ -42,9 +43,34 @@ from bpmpipe.gap.where import discrepancy
 from bpmpipe.lab.labdata import read_labdata
 
 #: the campaign's calibration targets, matched by construction: not diagnostic evidence
+#: (the seed method's, which the signatures are re-tuned to; a campaign's other targets
+#: are added by :func:`target_features`)
 TARGET_FEATURES = ("ucs:peak_pa", "ucs:young_pa")
+
+#: the diagnosis' feature of each campaign target but ``sigma1`` (whose test label holds
+#: the campaign's confining stress); ``ci_ratio`` is sigma_ci over the UCS, both fitted
+CAMPAIGN_TARGET_FEATURES = {"ucs": "ucs:peak_pa", "young": "ucs:young_pa",
+                            "poisson": "ucs:poisson", "bts": "bts:bts_pa",
+                            "ci_ratio": "ucs:sigma_ci_pa"}
 #: fresh packing seeds of the diagnosis start this far above the campaign's largest
 SEED_OFFSET = 500
+
+
+def target_features(model):
+    """The diagnosis' features the campaign of ``model`` fits: its record's ``targets``
+    (the split), :data:`TARGET_FEATURES` always.  Matched by construction, so not
+    evidence of a gap."""
+    record = load_yaml(Path(model.layout.record), role="campaign record") or {}
+    features = list(TARGET_FEATURES)
+    for name in record.get("targets") or {}:
+        if name == "sigma1":
+            label = VirtualTest("triaxial", float(model.params["test.confining_stress"])).label
+            feature = f"{label}:peak_pa"
+        else:
+            feature = CAMPAIGN_TARGET_FEATURES.get(name)
+        if feature is not None and feature not in features:
+            features.append(feature)
+    return tuple(features)
 
 
 def read_signatures(folder):
@@ -99,7 +125,8 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, runs=None,
     out = Path(out)
     data = read_labdata(lab_path)
     tests = tests_of(data)
-    lab = {k: v for k, v in lab_table(data).items() if k not in TARGET_FEATURES}
+    targeted = target_features(model)
+    lab = {k: v for k, v in lab_table(data).items() if k not in targeted}
     cannot = []
     if seeds < 2:
         raise InputError("--seeds", seeds, "at least 2 fresh packings (a model scatter)")
@@ -116,13 +143,14 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, runs=None,
     store = model.store(Path(runs) if runs else out / "runs", progress, workers)
     base = measure_setting(store, model.params, (), fresh, tests)
     names = feature_names(tests)
-    diagnostic = [n for n in names if n not in TARGET_FEATURES]
+    diagnostic = [n for n in names if n not in targeted]
     index = [names.index(n) for n in diagnostic]
     artefacts = [s for s in signatures if s.kind == NUMERICAL]
     physical = [s for s in signatures if s.kind != NUMERICAL]
     before = discrepancy(lab, diagnostic, base.values[:, index], artefacts)
     result = {"lab": str(lab_path), "campaign": str(model.layout.root),
               "lab_tests": [t.label for t in tests], "seeds": fresh,
+              "target_features": list(targeted),
               "where": before.to_json(), "cannot_conclude": cannot + before.cannot_conclude,
               "verdict": "cannot conclude", "kind": "cannot conclude"}
     attribution, attributed = None, None

@@ -7,9 +7,11 @@ unmodelled effect is named, the diagnosis asks whether another member would do: 
 family's members agree on the targets by construction and differ in everything else,
 so a gap in the diagnostic features may be the pick's, not the model's.
 
-The campaign's response surfaces predict UCS, E and Poisson's ratio only
-(:data:`bpmpipe.campaign.layout.RESPONSES`): of the diagnostic features they give
-Poisson's ratio at most, so the residual over the family cannot be read from them.
+The campaign's response surfaces predict its fitted responses only (UCS, E and
+Poisson's ratio, and BTS, the triaxial peak or sigma_ci / UCS when its design runs those
+tests or targets it: :func:`bpmpipe.campaign.layout.campaign_responses`): of the
+diagnostic features they give a few at most, so the residual over the family cannot be
+read from them.
 Members are run instead, on the lab's tests, on the same fresh packings as the pick
 (paired, so the difference to the pick is what the free factors change, not packing
 scatter; the specimens are shared), and their discrepancy is computed exactly as the
