@@ -51,9 +51,9 @@ SEED_KEY = "specimen.seed"
 
 #: validation tolerance of a response the schema gives no default for (a response of an
 #: optional test: a default there would change the arguments, and so rerun the stages,
-#: of every campaign without the test); BTS: the seed-to-seed scatter of a Brazilian
-#: test is about twice a UCS test's (docs/campaign.md); a triaxial peak: the UCS's;
-#: sigma_ci / UCS: a reading of one point of a curve, as scattered as a BTS
+#: of every campaign without the test): twice the UCS's for the BTS and for sigma_ci /
+#: UCS (a choice, not a measurement: each reads one point, of a small disc or of a
+#: curve; docs/campaign.md), the UCS's for a triaxial peak
 OPTIONAL_TOLERANCES = {"bts": 0.10, "sigma1": 0.05, "ci_ratio": 0.10}
 
 #: keys of the design section that are not arguments of the design table
