@@ -48,11 +48,17 @@ default-resources:
 set-resources:
   simulate:
     cpus_per_task: 1
+  simulate_other_test:
+    cpus_per_task: 1
   validation_run:
+    cpus_per_task: 1
+  validation_other_test_run:
     cpus_per_task: 1
   validation_extreme_run:
     cpus_per_task: 1
   specimen:
+    cpus_per_task: 1
+  disc_specimen:
     cpus_per_task: 1
   warm_cache:
     cpus_per_task: 1
