@@ -27,7 +27,7 @@ from pathlib import Path
 import pytest
 import yaml
 from synthetic import campaign_config, write_synthetic_campaign
-from test_stages import run_stages
+from test_stages import every_test_campaign, run_stages
 
 from bpmpipe.campaign.layout import TEST_RESPONSES
 from bpmpipe.campaign.report import SECTIONS
@@ -290,6 +290,18 @@ def test_report_renders_in_a_real_browser(synthetic_report, tmp_path):
     assert checks["images"] == 1 + 6 * len(UCS_RESPONSES)
     assert checks["sections"][0] == "answers"
     assert screenshot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_report_of_every_test_and_target_renders_in_a_real_browser(tmp_path):
+    """The campaign with Brazilian and triaxial tests and five targets: a section per
+    fitted response (bts, sigma1, ci_ratio too), nothing off the page, on A4 either."""
+    _, layout = every_test_campaign(tmp_path / "synthetic")
+    checks = check_in_browser(layout.report, tmp_path / "report_top.png", printed=True)
+    expected = [name for name in SECTIONS if name != "cracks"]
+    assert {"response-bts", "response-sigma1", "response-ci_ratio"} <= set(expected)
+    assert not problems(checks, expected), "\n".join(problems(checks, expected))
+    printed = problems(checks["print"], expected)
+    assert not printed, "printed on A4:\n" + "\n".join(printed)
 
 
 def test_browser_check_catches_a_broken_page(tmp_path):

@@ -123,21 +123,25 @@ def unreachable(tmp_path_factory):
     return campaign, layout
 
 
-@pytest.fixture(scope="module")
-def brazilian(tmp_path_factory):
+def every_test_campaign(root):
     """The synthetic campaign with a Brazilian and a triaxial test per design run, BTS,
-    the triaxial peak and sigma_ci / UCS three more targets; one design run's Brazilian
-    test failed as a simulation (its UCS test did not)."""
+    the triaxial peak and sigma_ci / UCS three more targets, in ``root``, through every
+    stage; one design run's Brazilian test failed as a simulation (its UCS test did not).
+    """
     config = yaml.safe_load(DEFAULT_CONFIG.read_text())
     config["design"]["tests"] = ["ucs", "bts", "triaxial"]
     config["target_sd"] |= {"bts": 1.3e6, "sigma1": 2.2e7, "ci_ratio": 0.05}
     del config["diagnostic"]["bts"]
     del config["diagnostic"]["ci_ratio"]
     campaign = campaign_config(config, bts=9.3e6, sigma1=2.4e8, ci_ratio=0.45)
-    layout = write_synthetic_campaign(tmp_path_factory.mktemp("brazilian") / "synthetic",
-                                      campaign, failed_bts_run="a05")
+    layout = write_synthetic_campaign(root, campaign, failed_bts_run="a05")
     run_stages(layout, campaign, campaign.targets)
     return campaign, layout
+
+
+@pytest.fixture(scope="module")
+def brazilian(tmp_path_factory):
+    return every_test_campaign(tmp_path_factory.mktemp("brazilian") / "synthetic")
 
 
 def test_a_brazilian_test_per_design_run_is_collected_beside_the_ucs_test(brazilian):

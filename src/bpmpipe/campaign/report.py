@@ -86,6 +86,7 @@ STYLE = """
 body { font-family: sans-serif; max-width: 1200px; margin: 2em auto; padding: 0 1em;
        color: #222; }
 h1, h2, h3 { color: #234; } h2 { border-bottom: 1px solid #ccc; padding-top: 0.5em; }
+p, li { overflow-wrap: anywhere; }  /* a long file path must not run off the page */
 .scroll { max-width: 100%; overflow-x: auto; margin: 0.5em 0 1em; }
 table { border-collapse: collapse; font-size: 0.85em; }
 th, td { border: 1px solid #ccc; padding: 2px 6px; text-align: right; }
