@@ -85,3 +85,45 @@ def test_a_drop_steeper_than_the_machine_snaps_back_at_constant_stroke():
     assert np.all(np.diff(stroke[loading]) > 0.0)  # the ram never goes back while loading
     after = stress[record.truth["peak_row"] + 1: record.truth["retraction_row"] + 1]
     assert after.max() < 0.45 * sig.max()  # one row later the load is at the drop's end
+
+
+def stiff_start_curve(samples=120):
+    """A virtual test's start: its platens start at full speed, so the stress steps to
+    4 % of the peak at the first sample and rises linearly from there; sparse samples
+    (a curve sampled every few steps), linear to a 150 MPa peak at 60 GPa."""
+    young, peak = 60e9, 150e6
+    eps = np.linspace(0.0, peak / young, samples)[1:]
+    s = 0.04 * peak + (young - 0.04 * peak / eps[-1]) * eps
+    return eps, s, -0.25 * eps
+
+
+def test_a_load_that_steps_up_at_contact_is_seated_there_and_leaves_no_toe(tmp_path):
+    # found before: the continuous change-point fit put the seating point 6-16 rows
+    # early on such curves, and the imported curve had a toe of 4-13 % of its peak
+    # strain that the specimen did not have
+    eps, sig, lat = stiff_start_curve()
+    specimen, record = imported(tmp_path, MachineSpec(seed=3), (eps, sig, lat))
+    assert abs(specimen.curve.info["seating"]["row"] - record.truth["seating_row"]) <= 1
+    assert "step" in specimen.curve.info["seating"]["how"]
+    c = specimen.curve.used
+    strain, stress = np.asarray(c["axial_strain"]), np.asarray(c["axial_stress"])
+    peak = int(np.argmax(stress))
+    # the strain at half the peak: the curve's, to within a fifth of a per cent of the
+    # peak strain per row of seating error plus the stroke noise (3e-5 / sqrt(rows))
+    half = np.interp(0.5 * stress[peak], stress[: peak + 1], strain[: peak + 1])
+    assert half == pytest.approx(np.interp(0.5 * sig.max(), sig, eps), abs=0.02 * eps[-1])
+
+
+def test_a_sparse_curve_is_logged_between_its_samples_not_ahead_of_them(tmp_path):
+    # 40 samples for 600 rows: each row's stress is the curve's at the row's stroke
+    # (linear between samples), not that of the next sample, which would shift the
+    # whole curve by half a sample spacing
+    eps, sig, lat = stiff_start_curve(samples=40)
+    quiet = replace(MachineSpec(), stress_noise=0.0, strain_noise=0.0, lateral_noise=0.0,
+                    compliance=0.0, offset=0.0)
+    record = record_of_curve(eps, sig, lat, DIAMETER, HEIGHT, quiet)
+    on = slice(record.truth["seating_row"], record.truth["peak_row"] + 1)
+    area = math.pi * DIAMETER**2 / 4.0
+    logged = record.columns["load_kN"][on] * 1e3 / area
+    strain = (record.columns["stroke_mm"][on] * 1e-3 - quiet.seating_strain * HEIGHT) / HEIGHT
+    assert np.max(np.abs(logged - np.interp(strain, eps, sig))) < 1e-6 * sig.max()

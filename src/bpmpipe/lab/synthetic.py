@@ -281,13 +281,22 @@ def record_of_curve(strain, stress, lateral, diameter, height, machine=None):
     travel = (np.arange(seating_rows + loading_rows + 1) * step
               - machine.seating_strain * height)
     contact = int(np.argmax(travel > 0.0))
-    # the first curve point each stroke reaches (snap-back: a jump at constant stroke)
-    at = np.searchsorted(stroke_curve, np.clip(travel, 0.0, None), side="left")
-    at = np.minimum(at, len(eps) - 1)
+    # the curve at each stroke, linear between the last point below it and the first
+    # that reaches it (a snap-back is a run of points at one stroke: skipped, a jump);
+    # taking the first point that reaches it would log each sample's stress ahead of
+    # its stroke, a sparse curve shifted by half a sample spacing
+    reach = np.clip(travel, 0.0, None)
+    at = np.minimum(np.searchsorted(stroke_curve, reach, side="left"), len(eps) - 1)
+    below = np.maximum(at - 1, 0)
+    span = stroke_curve[at] - stroke_curve[below]
+    w = np.clip(np.divide(reach - stroke_curve[below], span, out=np.ones_like(span),
+                          where=span > 0.0), 0.0, 1.0)
     on = travel > 0.0
-    s_log = np.where(on, sig[at], 0.0)
-    e_log = np.where(on, eps[at], 0.0)
-    l_log = np.where(on, lat[at], 0.0)
+
+    def logged(values):
+        return np.where(on, values[below] + w * (values[at] - values[below]), 0.0)
+
+    s_log, e_log, l_log = logged(sig), logged(eps), logged(lat)
     # retraction: the ram backs off; the specimen unloads along the 40-60 % tangent
     window = (sig[:peak + 1] >= 0.4 * sig[peak]) & (sig[:peak + 1] <= 0.6 * sig[peak])
     young = float(np.polyfit(eps[:peak + 1][window], sig[:peak + 1][window], 1)[0])
