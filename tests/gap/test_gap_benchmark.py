@@ -4,7 +4,6 @@ raw), the detection threshold against its closed form, the key guard, and a redu
 benchmark end to end through the command line on a tiny campaign."""
 
 import json
-import math
 
 import numpy as np
 import pytest
@@ -14,7 +13,14 @@ from bpmpipe.data.provenance import provenance
 from bpmpipe.effects.signature import write_signature
 from bpmpipe.errors import InputError
 from bpmpipe.gap import benchmark
-from bpmpipe.gap.benchmark import KeyGuard, detection_threshold, draw_cases
+from bpmpipe.gap.attribute import gap_power
+from bpmpipe.gap.benchmark import (
+    KeyGuard,
+    detection_thresholds,
+    diagnostic_residual,
+    draw_cases,
+)
+from bpmpipe.gap.thresholds import DETECTION_POWER
 from bpmpipe.params import resolve
 from tiny_campaign import hand_signature, write_campaign
 
@@ -53,19 +59,45 @@ def test_no_detectable_effect_is_refused():
         draw_cases(1, {"flaws": None}, SIGNATURES, 0, **SIZES)
 
 
-def test_the_detection_threshold_of_a_linear_signature():
-    # the change is linear in eta (eta s, s its slope): with sd = k |s| per feature the
-    # norm is eta sqrt(F) / k, so the threshold is DETECTION_NORM k / sqrt(F) (0.5 here)
-    # to within one grid step
+def noise_of_hand_signatures(scale, seeds=5, replicates=3):
+    """The diagnosis' noise (:func:`diagnostic_residual`) of base runs whose features
+    scatter by ``scale`` of the hand signatures' typical sizes, independently."""
     sig = SIGNATURES["flaws"]
-    slope = sig.change[1] / sig.levels[1]
-    k = math.sqrt(len(sig.features)) / (2 * benchmark.DETECTION_NORM)
-    noise = dict(zip(sig.features, k * np.abs(slope), strict=True))
-    exact = benchmark.DETECTION_NORM * k / math.sqrt(len(sig.features))
-    found = detection_threshold(sig, noise)
-    assert exact <= found <= exact + sig.max_level / benchmark.THRESHOLD_GRID + 1e-12
-    # ten times the noise: not detectable by the largest level
-    assert detection_threshold(sig, {k: 10 * v for k, v in noise.items()}) is None
+    size = np.abs(sig.change[-1]) / 0.4  # the typical size (hand_signature: 2 x 0.2)
+    rng = np.random.default_rng(11)
+    base = scale * size * rng.standard_normal((seeds, len(size)))
+    return diagnostic_residual(base, list(sig.features), replicates)
+
+
+def test_the_gap_test_holds_its_level_and_gains_power_with_the_change():
+    noise, undetermined = noise_of_hand_signatures(0.1)
+    assert undetermined == []
+    sig = SIGNATURES["flaws"]
+    sigs = list(SIGNATURES.values())
+    levels = [0.0, 0.1, 0.3, 1.0]
+    power = gap_power(noise, sigs, np.array([sig.at(e)[0] for e in levels]), seed=3,
+                      trials=400)
+    # no change: rejected at about alpha (binomial 99.9 % bounds of 400 trials at 5 %)
+    assert 0.02 <= power[0] <= 0.09, power
+    assert np.all(np.diff(power) >= -0.03) and power[-1] == 1.0, power
+
+
+def test_the_detection_threshold_is_where_the_gap_test_finds_the_effect():
+    noise, _ = noise_of_hand_signatures(0.1)
+    sigs = list(SIGNATURES.values())
+    found = detection_thresholds(sigs, noise, seed=5, grid=10)
+    for sig in sigs[:1]:
+        eta = found[sig.effect]
+        step = sig.max_level / 10
+        assert eta is not None and step <= eta <= sig.max_level
+        below, at = gap_power(noise, sigs, np.array([sig.at(eta - step)[0],
+                                                     sig.at(eta)[0]]), seed=5, trials=400)
+        # 400 trials: each power to within 0.02 sd, the search's within 0.028
+        assert below < DETECTION_POWER + 0.07 and at > DETECTION_POWER - 0.07, (below, at)
+    # a hundred times the noise: not found by the largest level
+    noisy = detection_thresholds(sigs, noise_of_hand_signatures(10.0)[0], seed=5, grid=4,
+                                 trials=50)
+    assert noisy == dict.fromkeys(SIGNATURES)
 
 
 def test_the_key_guard_refuses_the_key_folder_only(tmp_path):
@@ -89,10 +121,11 @@ def reduced(tmp_path_factory):
     campaign = write_campaign(root / "campaign")
     # signatures large against the base scatter of two fresh seeds of the tiny campaign,
     # so that both effects are drawn whatever the packing (the scales of SIGNATURES left
-    # flaws and heterogeneity undetectable on the AVX2 class's packings); flaws' levels
-    # within its range (at most 0.5)
-    for name, scale, levels in (("flaws", 1.0, (0.25, 0.5)),
-                                ("heterogeneity", -1.0, (0.5, 1.0))):
+    # flaws and heterogeneity undetectable on the AVX2 class's packings; with two seeds
+    # and two replicates the gap test found neither at 1x with a power of 0.8, and finds
+    # both at 3x); flaws' levels within its range (at most 0.5)
+    for name, scale, levels in (("flaws", 3.0, (0.25, 0.5)),
+                                ("heterogeneity", -3.0, (0.5, 1.0))):
         write_signature(hand_signature(name, "physical", scale, levels=levels),
                         campaign / "signatures" / f"{name}.nc", provenance(resolve(), seed=1))
     out = root / "bench"

@@ -186,6 +186,48 @@ def _draws(rng, residual, draws, fit=None):
     return residual.simulate(rng, fit.mean + normal_draws(rng, fit.noise, draws) + form)
 
 
+def gap_power(residual, signatures, means, seed=0, draws=BOOTSTRAP_DRAWS, trials=200,
+              alpha=ALPHA):
+    """The power of step 1's gap test: per row of ``means`` (M, F), the fraction of
+    data sets drawn with that true residual whose gap the test finds significant.
+
+    ``residual`` gives the noise (its ``value`` is not used) and the features;
+    ``means`` is over the same features.  Each of ``trials`` data sets per row draws
+    new lab replicates, model seeds and model-form error (:meth:`~bpmpipe.gap.residual.
+    Residual.simulate`) and computes the two statistics of :func:`attribute`, the
+    generalized chi-square and the largest criterion D over ``signatures``; both are
+    judged by min-P against one bootstrap under no effect from this noise.  (The
+    diagnosis draws its bootstrap from each data set's own estimated noise; one
+    bootstrap from the given noise is the power at that noise, without the scatter of
+    the estimate.)
+
+    Returns
+    -------
+    ndarray (M,)
+    """
+    names, physical, _ = _signatures(residual, signatures)
+    index = [residual.names.index(n) for n in names]
+    unit = residual.select(names).sd
+    residual, sigs = _standardized(residual.select(names), [s.select(names) for s in physical])
+    targets = np.atleast_2d(np.asarray(means, float))[:, index] / unit
+    rng = np.random.default_rng(seed)
+    null_chi2, null_crit = _criteria(*_draws(rng, residual, draws), sigs)
+    null_max = null_crit.max(axis=1)
+
+    def p_within(null, observed):
+        return (1 + np.sum(null[None, :] >= observed[:, None], axis=1)) / (len(null) + 1)
+
+    null_p = np.minimum(p_within(null_chi2, null_chi2), p_within(null_max, null_max))
+    form = np.diag(residual.form_var)
+    values, covariances = residual.simulate(
+        rng, np.repeat(targets, trials, axis=0)
+        + normal_draws(rng, form, len(targets) * trials))
+    chi2, crit = _criteria(values, covariances, sigs)
+    trial_p = np.minimum(p_within(null_chi2, chi2), p_within(null_max, crit.max(axis=1)))
+    p_gap = (1 + np.sum(null_p[None, :] <= trial_p[:, None], axis=1)) / (draws + 1)
+    return (p_gap < alpha).reshape(len(targets), trials).mean(axis=1)
+
+
 def _separating_feature(first, second, eta_first, eta_second, measured):
     """The feature where two fitted signatures differ most in units of their own sd,
     preferring one not measured yet; with the test that gives it."""

@@ -21,7 +21,7 @@ seed])``:
 
 * effect cases: single effects and pairs of the physical effects whose signatures the
   library holds, round robin, levels uniform between the effect's detection threshold
-  (:func:`detection_threshold`) and its largest measured level, never equal to a level a
+  (:func:`detection_thresholds`) and its largest measured level, never equal to a level a
   signature was measured at;
 * controls: no mechanism;
 * out-of-library cases: a mechanism only ``synth-lab`` has
@@ -37,7 +37,6 @@ of a path under ``key/`` raises, so the diagnosis provably reads nothing of the 
 """
 
 import json
-import math
 import sys
 import time
 import warnings
@@ -51,12 +50,14 @@ from bpmpipe.data.atomic import write_text_atomic
 from bpmpipe.data.jsonable import plain
 from bpmpipe.effects.registry import NUMERICAL
 from bpmpipe.errors import FileInputError, InputError
-from bpmpipe.gap.thresholds import DETECTION_NORM
+from bpmpipe.gap.thresholds import DETECTION_POWER
 
 #: salt of the case draws: the cases of seed S are fixed by S alone
 PLAN_SALT = 20261221
-#: points of the level grid the threshold is searched on
-THRESHOLD_GRID = 200
+#: points of the level grid the threshold is searched on, per effect
+THRESHOLD_GRID = 50
+#: simulated data sets per level of that grid (a power of 0.8 to within 0.028 sd)
+THRESHOLD_TRIALS = 200
 #: a drawn level closer than this fraction of the largest level to a measured level is
 #: drawn again ("never equal to a level its signature was measured at")
 LEVEL_CLEARANCE = 0.02
@@ -114,6 +115,29 @@ def diagnostic_noise(base_values, names, replicates, artefacts=()):
     return dict(zip(names, sd, strict=True))
 
 
+def diagnostic_residual(base_values, names, replicates, artefacts=()):
+    """The noise of a lab-minus-model residual as the diagnosis sees it
+    (:class:`bpmpipe.gap.residual.Residual`, value 0), from the base runs
+    ``base_values`` (S, F) on the diagnosis' seeds: lab replicates that scatter like
+    the model's seeds, ``replicates`` of them, the seeds' shrunk covariance, and the
+    model-form variance of the numerical ``artefacts``; over the features of ``names``
+    determined on every seed (the others are returned apart)."""
+    from bpmpipe.gap.residual import Residual
+    from bpmpipe.gap.shrinkage import shrunk_covariance
+    from bpmpipe.gap.where import model_form_variance
+
+    values = np.asarray(base_values, float)
+    keep = [k for k, n in enumerate(names) if np.all(np.isfinite(values[:, k]))]
+    kept = tuple(names[k] for k in keep)
+    values = values[:, keep]
+    f = len(kept)
+    residual = Residual(kept, np.zeros(f), values.var(axis=0, ddof=1),
+                        np.full(f, float(replicates)), np.ones(f, bool),
+                        shrunk_covariance(values), len(values),
+                        model_form_variance(kept, list(artefacts))[0])
+    return residual, [n for n in names if n not in kept]
+
+
 def attributable(signatures, names):
     """Those of ``names`` the attribution can use: not a function of others
     (:func:`bpmpipe.gap.where.independent_names`) and determined by every signature of
@@ -125,24 +149,36 @@ def attributable(signatures, names):
             if all(sig.determines(n) for sig in signatures)]
 
 
-def detection_threshold(signature, noise, features=None):
-    """The smallest level at which ``signature``'s change reaches :data:`DETECTION_NORM`
-    in units of ``noise`` (feature -> sd), over ``features`` (default all of the
-    signature's) with a finite positive noise; ``None`` when it does not by its largest
-    level."""
-    wanted = signature.features if features is None else features
-    usable = [signature.features.index(n) for n in wanted
-              if n in signature.features and np.isfinite(noise.get(n, np.nan))
-              and noise[n] > 0]
-    if not usable:
-        return None
-    sd = np.array([noise[signature.features[k]] for k in usable])
-    for eta in np.linspace(0.0, signature.max_level, THRESHOLD_GRID + 1)[1:]:
-        change = signature.at(eta)[0][usable]
-        norm = math.sqrt(float(np.nansum((change / sd) ** 2)))
-        if norm >= DETECTION_NORM:
-            return float(eta)
-    return None
+def detection_thresholds(signatures, residual, seed=0, grid=THRESHOLD_GRID,
+                         trials=THRESHOLD_TRIALS):
+    """Per physical effect of ``signatures`` the smallest level at which the
+    diagnosis' gap test (:func:`bpmpipe.gap.attribute.gap_power`) finds the effect's
+    change significant with probability :data:`DETECTION_POWER`, over the noise and
+    features of ``residual`` (:func:`diagnostic_residual`); ``None`` when it does not
+    by its largest measured level.
+
+    The change is the measured signature, linear between its levels, on ``grid``
+    levels each, ``trials`` simulated data sets per level.  The power is that of the
+    test, not of a norm: a norm (the former rule, 4 noise sds) ignores how many
+    features the test spreads it over and counts the signature's own noise as change
+    (13 features measured on 5 seeds reach a norm of about 3.2 with no effect at all).
+    """
+    from bpmpipe.gap.attribute import gap_power
+
+    names = list(residual.names)
+    levels, rows, owners = {}, [], []
+    for sig in signatures:
+        levels[sig.effect] = np.linspace(0.0, sig.max_level, grid + 1)[1:]
+        for eta in levels[sig.effect]:
+            rows.append(sig.select(names).at(eta)[0])
+            owners.append(sig.effect)
+    power = gap_power(residual, signatures, np.array(rows), seed=seed, trials=trials)
+    out = {}
+    for sig in signatures:
+        mine = power[[k for k, o in enumerate(owners) if o == sig.effect]]
+        reached = np.flatnonzero(mine >= DETECTION_POWER)
+        out[sig.effect] = float(levels[sig.effect][reached[0]]) if len(reached) else None
+    return out
 
 
 def _draw_level(rng, low, high, measured):
@@ -358,11 +394,12 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
     base = measure_setting(store, model.params, (), fresh, tests)
     names = feature_names(tests)
     artefacts = [s for s in signatures if s.kind == NUMERICAL]
-    noise = diagnostic_noise(base.values, names, replicates, artefacts)
     features = attributable(list(physical.values()),
                             [n for n in names if n not in TARGET_FEATURES])
-    thresholds = {name: detection_threshold(sig, noise, features)
-                  for name, sig in physical.items()}
+    columns = [names.index(n) for n in features]
+    noise, undetermined = diagnostic_residual(base.values[:, columns], features, replicates,
+                                              artefacts)
+    thresholds = detection_thresholds(list(physical.values()), noise, seed=seed)
     family = read_family(model.layout)[2]
     cases = draw_cases(seed, thresholds, physical, len(family), **sizes)
     resolution = model.params["specimen.resolution"] if own_resolution else None
@@ -370,8 +407,9 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
            "cases": [asdict(c) for c in cases]}
     public = {"seed": seed, "cases": [c.ident for c in cases], "sizes": sizes,
               "replicates": replicates, "seeds": seeds, "tests": [t.label for t in tests],
-              "own_resolution": own_resolution, "detection_norm": DETECTION_NORM,
-              "threshold_features": features, "thresholds": thresholds,
+              "own_resolution": own_resolution, "detection_power": DETECTION_POWER,
+              "threshold_features": list(noise.names),
+              "threshold_undetermined": undetermined, "thresholds": thresholds,
               "not_drawn": sorted(e for e, t in thresholds.items() if t is None),
               "campaign": str(model.layout.root),
               "plan_wall_s": time.perf_counter() - start,

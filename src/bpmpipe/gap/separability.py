@@ -12,8 +12,8 @@ minimises the norm
 (:func:`bpmpipe.gap.benchmark.diagnostic_noise`: the model's seed scatter times
 (1 / replicates + 1 / seeds), plus the model-form term of the numerical artefacts) and
 the variances the signatures' own.  A set of tests *tells A and B apart* when the miss
-reaches :data:`~bpmpipe.gap.thresholds.DETECTION_NORM` (the norm at which the gap
-benchmark calls a change detectable) both ways: B cannot mimic A at A's largest measured
+reaches :data:`~bpmpipe.gap.thresholds.DETECTION_NORM` (4 noise sds, the synthetic
+benchmark's detectable change) both ways: B cannot mimic A at A's largest measured
 level, nor A mimic B at B's.  The largest levels are each effect's strongest evidence;
 since a miss is at most the norm of the mimicked change itself, every pair becomes
 harder to tell apart towards η = 0.

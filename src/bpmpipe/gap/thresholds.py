@@ -24,9 +24,13 @@ PAIR_SWEEPS = 20
 #: points of the profile grid over one level of a pair (the other level profiled out)
 PAIR_PROFILE_POINTS = 81
 #: a change is detectable when its norm, in units of the diagnosis' noise (diagonal),
-#: reaches this: it sets the benchmarks' smallest drawn levels
-#: (:mod:`bpmpipe.gap.benchmark`, :mod:`bpmpipe.gap.synthetic`) and when two effects'
+#: reaches this: it sets the synthetic benchmark's smallest drawn levels
+#: (:mod:`bpmpipe.gap.synthetic`, where the true change is known) and when two effects'
 #: signatures are told apart (:mod:`bpmpipe.gap.separability`)
 DETECTION_NORM = 4.0
+#: the DEM benchmark's smallest drawn level of an effect is where the gap test finds its
+#: measured signature with this probability (:func:`bpmpipe.gap.benchmark.
+#: detection_thresholds`)
+DETECTION_POWER = 0.8
 #: |z| at which the gap map's colour saturates
 Z_SATURATION = 4.0
