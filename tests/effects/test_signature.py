@@ -10,8 +10,11 @@ import xarray as xr
 from bpmpipe.effects.additivity import additivity, interaction
 from bpmpipe.effects.signature import (
     SIGNATURE_KIND,
+    Signature,
     estimate,
     independent_flags,
+    on_target,
+    on_target_signatures,
     paired_changes,
     read_signature,
     write_signature,
@@ -142,3 +145,35 @@ def test_a_consistent_interaction_is_found_at_the_smallest_p_five_seeds_resolve(
     assert result["p_sign_flip"] == pytest.approx(2 / 32)
     assert not result["additive"]
     assert math.isfinite(result["p_chi_square"]) and result["p_chi_square"] < 1e-6
+
+
+def _retuned(ucs_errors, young_errors):
+    levels = [0.25, 0.5, 1.0][: len(ucs_errors)]
+    k = len(levels)
+    return Signature("interlocking", "physical", ("ucs:poisson",), levels,
+                     np.arange(1, k + 1, dtype=float)[:, None], np.full((k, 1, 1), 1e-4),
+                     np.zeros(1), 5, {"retune": {"ucs_error": ucs_errors,
+                                                 "young_error": young_errors},
+                                      "tolerance_ucs": 0.05, "tolerance_young": 0.03})
+
+
+def test_a_signature_ends_below_its_first_level_that_missed_the_targets():
+    # interlocking at CI size: eta 1 kept UCS -14.5 % and E +8.0 % after re-tuning
+    sig, note = on_target(_retuned([-0.04998, -0.015, -0.145], [-0.006, 0.012, 0.080]))
+    assert list(sig.levels) == [0.25, 0.5] and sig.max_level == 0.5
+    assert sig.change.shape == (2, 1) and sig.change_cov.shape == (2, 1, 1)
+    assert note["what"] == "interlocking"
+    assert "from 1 up left out" in note["reason"] and "UCS -14.5 %" in note["reason"]
+    # every level held: unchanged, no note; no re-tuning record (a hand-made one): too
+    whole = _retuned([0.01, -0.02, 0.049], [0.0, 0.029, -0.03])
+    same, note = on_target(whole)
+    assert same is whole and note is None
+    bare = Signature("flaws", "physical", ("ucs:poisson",), [0.5], np.ones((1, 1)),
+                     np.ones((1, 1, 1)), np.zeros(1), 5)
+    same, note = on_target(bare)
+    assert same is bare and note is None
+    # the first level missed (E 4 % off against 3 %): nothing usable, said so
+    none, note = on_target(_retuned([0.0, 0.0], [0.04, 0.0]))
+    assert none is None and "from 0.25 up" in note["reason"]
+    kept, notes = on_target_signatures([whole, _retuned([0.0, 0.0], [0.04, 0.0])])
+    assert len(kept) == 1 and kept[0] is whole and len(notes) == 1

@@ -133,6 +133,67 @@ class Signature:
                          self.base[index], self.seeds, dict(self.attrs))
 
 
+def on_target(signature):
+    """``signature`` over its levels up to the last one whose re-tuning held the
+    calibration targets, and why the others were left out.
+
+    A signature is the change of the diagnostic features *with the targets held*
+    (:mod:`bpmpipe.effects.retune`); a level whose re-tuned runs still miss UCS or E by
+    more than the campaign's tolerance (``attrs['retune']``, ``tolerance_ucs``,
+    ``tolerance_young``) measures the effect mixed with a miscalibration (at CI size,
+    interlocking at eta = 1 kept UCS -14 % and E +8 % after its rounds, with a Poisson
+    ratio that fell back from 0.50 to 0.27), and the levels above it would be
+    interpolated across it.  So the signature ends below the first such level.
+
+    Returns
+    -------
+    signature : Signature or None
+        Unchanged when every level held the targets, or when the file has no re-tuning
+        record; None when its first level did not.
+    note : dict or None
+        ``{"what": effect, "reason": ...}`` naming the levels left out and the misses.
+    """
+    retuned = signature.attrs.get("retune")
+    if not isinstance(retuned, dict) or "ucs_error" not in retuned:
+        return signature, None
+    tolerance = {"ucs": float(signature.attrs.get("tolerance_ucs", np.inf)),
+                 "young": float(signature.attrs.get("tolerance_young", np.inf))}
+    errors = {k: np.asarray(retuned[f"{k}_error"], float) for k in tolerance}
+    held = np.ones(len(signature.levels), bool)
+    for k, tol in tolerance.items():
+        held &= np.abs(errors[k][:len(held)]) <= tol * (1.0 + 1e-9)
+    first_miss = int(np.argmin(held)) if not held.all() else len(held)
+    if first_miss == len(held):
+        return signature, None
+    misses = "; ".join(
+        f"eta {signature.levels[j]:g}: UCS {100 * errors['ucs'][j]:+.1f} %, "
+        f"E {100 * errors['young'][j]:+.1f} %" for j in range(first_miss, len(held)))
+    reason = (f"levels from {signature.levels[first_miss]:g} up left out: their "
+              f"re-tuning missed the targets (tolerances UCS {100 * tolerance['ucs']:g} %, "
+              f"E {100 * tolerance['young']:g} %; {misses}), so the signature ends there")
+    note = {"what": signature.effect, "reason": reason}
+    if first_miss == 0:
+        return None, note
+    keep = slice(0, first_miss)
+    trimmed = Signature(signature.effect, signature.kind, signature.features,
+                        signature.levels[keep], signature.change[keep],
+                        signature.change_cov[keep], signature.base, signature.seeds,
+                        dict(signature.attrs))
+    return trimmed, note
+
+
+def on_target_signatures(signatures):
+    """:func:`on_target` over a library: the usable signatures and the notes."""
+    kept, notes = [], []
+    for sig in signatures:
+        trimmed, note = on_target(sig)
+        if trimmed is not None:
+            kept.append(trimmed)
+        if note is not None:
+            notes.append(note)
+    return kept, notes
+
+
 def paired_changes(values):
     """Per level, the mean change over the paired seeds, its covariance, and the count
     of seeds on which each feature is determined.

@@ -49,6 +49,7 @@ import numpy as np
 from bpmpipe.data.atomic import write_text_atomic
 from bpmpipe.data.jsonable import plain
 from bpmpipe.effects.registry import NUMERICAL
+from bpmpipe.effects.signature import on_target_signatures
 from bpmpipe.errors import FileInputError, InputError
 from bpmpipe.gap.thresholds import DETECTION_POWER
 
@@ -384,6 +385,7 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
     if sum(sizes[k] for k in ("effect_cases", "controls", "out_of_library")) == 0:
         raise InputError("--effect-cases", 0, "at least one case in all")
     layout = BenchmarkLayout(Path(out))
+    signatures, left_out = on_target_signatures(signatures)
     physical = {s.effect: s for s in signatures if s.kind != NUMERICAL}
     tests = _signature_tests(list(physical.values()))
     if not tests:
@@ -409,7 +411,8 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
               "replicates": replicates, "seeds": seeds, "tests": [t.label for t in tests],
               "own_resolution": own_resolution, "detection_power": DETECTION_POWER,
               "threshold_features": list(noise.names),
-              "threshold_undetermined": undetermined, "thresholds": thresholds,
+              "threshold_undetermined": undetermined, "signature_levels_left_out": left_out,
+              "thresholds": thresholds,
               "not_drawn": sorted(e for e, t in thresholds.items() if t is None),
               "campaign": str(model.layout.root),
               "plan_wall_s": time.perf_counter() - start,

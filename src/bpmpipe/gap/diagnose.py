@@ -32,7 +32,7 @@ from bpmpipe.data.jsonable import plain
 from bpmpipe.data.yamlio import load_yaml
 from bpmpipe.effects.registry import NUMERICAL
 from bpmpipe.effects.runs import VirtualTest, feature_names, measure_setting
-from bpmpipe.effects.signature import read_signature
+from bpmpipe.effects.signature import on_target_signatures, read_signature
 from bpmpipe.errors import InputError
 from bpmpipe.gap.attribute import attribute, fit_effect
 from bpmpipe.gap.labtable import lab_table, tests_of
@@ -127,9 +127,9 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, runs=None,
     tests = tests_of(data)
     targeted = target_features(model)
     lab = {k: v for k, v in lab_table(data).items() if k not in targeted}
-    cannot = []
     if seeds < 2:
         raise InputError("--seeds", seeds, "at least 2 fresh packings (a model scatter)")
+    signatures, cannot = on_target_signatures(signatures)
     known = {name for s in signatures for name in s.features}
     for name in lab:
         if name not in known:
