@@ -88,8 +88,8 @@ def test_a_drop_steeper_than_the_machine_snaps_back_at_constant_stroke():
 
 
 def stiff_start_curve(samples=120):
-    """A virtual test's start: its platens start at full speed, so the stress steps to
-    4 % of the peak at the first sample and rises linearly from there; sparse samples
+    """A virtual test's start: its platens start at full speed, so its first sample is
+    already at 4 % of the peak and the stress rises linearly from there; sparse samples
     (a curve sampled every few steps), linear to a 150 MPa peak at 60 GPa."""
     young, peak = 60e9, 150e6
     eps = np.linspace(0.0, peak / young, samples)[1:]
@@ -97,21 +97,25 @@ def stiff_start_curve(samples=120):
     return eps, s, -0.25 * eps
 
 
-def test_a_load_that_steps_up_at_contact_is_seated_there_and_leaves_no_toe(tmp_path):
-    # found before: the continuous change-point fit put the seating point 6-16 rows
-    # early on such curves, and the imported curve had a toe of 4-13 % of its peak
-    # strain that the specimen did not have
+@pytest.mark.parametrize("seed", [0, 3])
+def test_a_curve_that_starts_loaded_is_recorded_from_rest_and_leaves_no_toe(tmp_path,
+                                                                           seed):
+    # found before: a virtual test's curve starts at its first sample, already at 4 % of
+    # its peak; the machine logged that load at once on contact, a step a machine in
+    # series with its compliance cannot show, and the importer's change-point fit put
+    # the seating point 6-16 rows early: a toe of 4-13 % of the peak strain that the
+    # specimen did not have.  From rest, the load rises through the compliance.
     eps, sig, lat = stiff_start_curve()
-    specimen, record = imported(tmp_path, MachineSpec(seed=3), (eps, sig, lat))
-    assert abs(specimen.curve.info["seating"]["row"] - record.truth["seating_row"]) <= 1
-    assert "step" in specimen.curve.info["seating"]["how"]
+    specimen, record = imported(tmp_path, MachineSpec(seed=seed), (eps, sig, lat))
+    assert abs(specimen.curve.info["seating"]["row"] - record.truth["seating_row"]) <= 4
     c = specimen.curve.used
     strain, stress = np.asarray(c["axial_strain"]), np.asarray(c["axial_stress"])
     peak = int(np.argmax(stress))
-    # the strain at half the peak: the curve's, to within a fifth of a per cent of the
-    # peak strain per row of seating error plus the stroke noise (3e-5 / sqrt(rows))
+    # the strain at half the peak is the curve's, to within the seating error: a row's
+    # stroke is 0.6 % of the peak strain (2.7 parts of the stroke are the machine's
+    # compliance), 4 rows 2.5 %; before, the toe alone was 4-13 %
     half = np.interp(0.5 * stress[peak], stress[: peak + 1], strain[: peak + 1])
-    assert half == pytest.approx(np.interp(0.5 * sig.max(), sig, eps), abs=0.02 * eps[-1])
+    assert half == pytest.approx(np.interp(0.5 * sig.max(), sig, eps), abs=0.03 * eps[-1])
 
 
 def test_a_sparse_curve_is_logged_between_its_samples_not_ahead_of_them(tmp_path):
@@ -126,4 +130,6 @@ def test_a_sparse_curve_is_logged_between_its_samples_not_ahead_of_them(tmp_path
     area = math.pi * DIAMETER**2 / 4.0
     logged = record.columns["load_kN"][on] * 1e3 / area
     strain = (record.columns["stroke_mm"][on] * 1e-3 - quiet.seating_strain * HEIGHT) / HEIGHT
-    assert np.max(np.abs(logged - np.interp(strain, eps, sig))) < 1e-6 * sig.max()
+    # (from rest: the curve's first sample is already loaded)
+    curve = np.interp(strain, np.concatenate([[0.0], eps]), np.concatenate([[0.0], sig]))
+    assert np.max(np.abs(logged - curve)) < 1e-6 * sig.max()

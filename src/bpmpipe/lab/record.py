@@ -15,14 +15,7 @@ what they find and reports it.
   after it, over the rows below :data:`SEATING_FIT_FRACTION` of the peak load; the
   change point is the one of least squared error (segmented regression with an
   unknown break point, Hudson 1966, J. Am. Stat. Assoc. 61, 1097-1129).  The toe is
-  after the change point, so it is kept.  A load that steps up at contact (a curve
-  that starts stiff, as a virtual test's does when its platens start at full speed)
-  misleads the continuous fit: the cubic bends down to meet the step and puts the
-  change point 6-16 rows early, a toe of several per cent of the peak strain that the
-  specimen does not have.  So the same regression is also fitted with a step at the
-  change point, and its change point is taken when the step it finds is upward and at
-  least :data:`SEATING_STEP_NOISE` load-noise sds (:func:`bpmpipe.lab.noise.
-  noise_level`): a smooth toe's noise fits steps of at most 1.5 sds.
+  after the change point, so it is kept.
 * **Tail.** After failure the machine unloads or retracts.  The tail starts at the
   first row after the peak whose load is below ``tail_fraction`` of the peak, or at the
   row where the ram reverses (the largest stroke after the peak, when the stroke then
@@ -45,11 +38,6 @@ CLOCK_GAP_FACTOR = 5.0
 SEATING_FIT_FRACTION = 0.3
 #: degree of the polynomial after the change point
 SEATING_FIT_DEGREE = 3
-#: a step at the seating point is taken as real when it is upward and at least this
-#: many load-noise sds: on 32 records with a smooth toe (load noise 0.1 % and 0.3 % of
-#: the peak) the fitted step stayed within 1.5 sds; on 10 virtual-test curves, whose
-#: load steps up at contact, it was 3.1-13 sds (docs/lab-data.md)
-SEATING_STEP_NOISE = 2.5
 #: the load is zeroed only with at least this many rows before the seating point to
 #: average (fewer: the record starts in contact and the offset cannot be told)
 MIN_OFFSET_ROWS = 5
@@ -96,19 +84,13 @@ class Seating:
     how: str
 
 
-def _segmented_rss(load, change, step=False):
-    """Squared error and fitted coefficients of the segmented regression with its
-    change point at row ``change``: constant before, a cubic after, continuous there
-    or (``step``) with a step there, the last coefficient."""
+def _segmented_rss(load, change):
     k = np.arange(len(load), dtype=float)
     after = np.clip(k - change, 0.0, None)
-    columns = [after**d for d in range(SEATING_FIT_DEGREE + 1)]
-    if step:
-        columns.append((k > change).astype(float))
-    design = np.column_stack(columns)
+    design = np.column_stack([after**d for d in range(SEATING_FIT_DEGREE + 1)])
     coef, *_ = np.linalg.lstsq(design, load, rcond=None)
     residual = load - design @ coef
-    return float(residual @ residual), coef
+    return float(residual @ residual), float(coef[0])
 
 
 def _offset(load, row):
@@ -135,16 +117,8 @@ def detect_seating(load):
     if end < 4:
         return Seating(0, None, "detected: the load rises from the first row")
     best = min(range(0, end - 3), key=lambda c: _segmented_rss(f[:end], c)[0])
-    how = f"detected: change point of load on row (rows 1-{end})"
-    stepped = min(range(0, end - 4), key=lambda c: _segmented_rss(f[:end], c, True)[0],
-                  default=None)
-    if stepped is not None:
-        rise = _segmented_rss(f[:end], stepped, True)[1][-1]
-        if rise >= SEATING_STEP_NOISE * noise_level(f[:end]) and rise > 0.0:
-            best = stepped
-            how = (f"detected: change point of load on row with a step of {rise:.4g} N "
-                   f"at contact (rows 1-{end})")
-    return Seating(best, _offset(f, best), how)
+    offset = _offset(f, best)
+    return Seating(best, offset, f"detected: change point of load on row (rows 1-{end})")
 
 
 def seating_at_row(load, row):

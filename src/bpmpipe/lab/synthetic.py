@@ -272,6 +272,11 @@ def record_of_curve(strain, stress, lateral, diameter, height, machine=None):
     machine = machine or MachineSpec()
     rng = np.random.default_rng(machine.seed)
     eps, sig, lat = (np.asarray(v, float) for v in (strain, stress, lateral))
+    if eps[0] > 0.0:
+        # the specimen at rest before loading (a virtual test's curve starts at its
+        # first sample, already loaded): the load then rises through the machine's
+        # compliance over the rows the first sample's stroke takes, as a machine's does
+        eps, sig, lat = (np.concatenate([[0.0], v]) for v in (eps, sig, lat))
     area = math.pi * diameter**2 / 4.0
     peak = int(np.argmax(sig))
     stroke_curve = np.maximum.accumulate(height * eps + machine.compliance * sig * area)
