@@ -177,3 +177,17 @@ def test_a_signature_ends_below_its_first_level_that_missed_the_targets():
     assert none is None and "from 0.25 up" in note["reason"]
     kept, notes = on_target_signatures([whole, _retuned([0.0, 0.0], [0.04, 0.0])])
     assert len(kept) == 1 and kept[0] is whole and len(notes) == 1
+
+
+def test_a_signature_file_read_back_ends_where_its_retuning_missed(tmp_path):
+    # the re-tuning record comes back from the file's attrs as it went in
+    written = _retuned([-0.04998, -0.015, -0.145], [-0.006, 0.012, 0.080])
+    path = tmp_path / "interlocking.nc"
+    write_signature(written, path, {"bpmpipe_version": "test", "seed": 1})
+    trimmed, note = on_target(read_signature(path))
+    assert list(trimmed.levels) == [0.25, 0.5] and "eta 1: UCS -14.5 %" in note["reason"]
+    # a numerical artefact is kept whole: it makes the model-form term
+    artefact = _retuned([0.0, 0.2], [0.0, 0.0])
+    artefact.kind = "numerical"
+    same, note = on_target(artefact)
+    assert same is artefact and note is None

@@ -1,7 +1,7 @@
 """The blind benchmark of the gap diagnosis: the case draws (fixed by the seed, levels
 between the detection threshold and the largest level, never a measured level, half
-raw), the detection threshold against its closed form, the key guard, and a reduced
-benchmark end to end through the command line on a tiny campaign."""
+raw), the gap test's power and the detection threshold it sets, the key guard, and a
+reduced benchmark end to end through the command line on a tiny campaign."""
 
 import json
 
@@ -67,6 +67,18 @@ def noise_of_hand_signatures(scale, seeds=5, replicates=3):
     rng = np.random.default_rng(11)
     base = scale * size * rng.standard_normal((seeds, len(size)))
     return diagnostic_residual(base, list(sig.features), replicates)
+
+
+def test_a_feature_without_noise_is_left_out_of_the_thresholds_noise():
+    # equal on every seed and no model-form term: no sd to judge it by (the diagnosis
+    # leaves it out too); a NaN on one seed: undetermined
+    sig = SIGNATURES["flaws"]
+    base = np.random.default_rng(2).standard_normal((5, len(sig.features)))
+    base[:, 0] = 1.0
+    base[2, 1] = np.nan
+    noise, undetermined = diagnostic_residual(base, list(sig.features), 3)
+    assert undetermined == list(sig.features[:2])
+    assert noise.names == tuple(sig.features[2:]) and np.all(noise.sd > 0)
 
 
 def test_the_gap_test_holds_its_level_and_gains_power_with_the_change():

@@ -243,6 +243,7 @@ def unmoved_features(signatures):
 
 def cmd_separability(args):
     from bpmpipe.effects.registry import PHYSICAL
+    from bpmpipe.effects.signature import on_target_signatures
     from bpmpipe.gap.diagnose import TARGET_FEATURES, read_signatures
     from bpmpipe.gap.separability import separability, signature_noise
     from bpmpipe.gap.thresholds import DETECTION_NORM
@@ -253,7 +254,9 @@ def cmd_separability(args):
         raise InputError("--plot", args.plot, "a .png file name")
     if not Path(args.folder).is_dir():
         raise InputError("DIR", args.folder, "a folder of signature files (*.nc)")
-    signatures = read_signatures(args.folder)
+    # judged at the largest level each signature holds with its targets, as the
+    # diagnosis uses them
+    signatures, left_out = on_target_signatures(read_signatures(args.folder))
     physical = [s for s in signatures if s.kind == PHYSICAL]
     if len(physical) < 2:
         raise InputError("DIR", args.folder, "a folder holding the signatures of at least "
@@ -274,8 +277,11 @@ def cmd_separability(args):
         plot_signature_map(signatures, noise, shown, args.plot)
     if args.json:
         print_json({"folder": str(args.folder), "replicates": args.replicates,
-                    "detection_norm": DETECTION_NORM, "unmoved": unmoved, "pairs": pairs})
+                    "detection_norm": DETECTION_NORM, "unmoved": unmoved,
+                    "levels_left_out": left_out, "pairs": pairs})
         return 0
+    for note in left_out:
+        print(f"{note['what']}: {note['reason']}")
     print("features no physical effect moves (95 % interval holds 0 at every level; "
           f"the targets {', '.join(TARGET_FEATURES)} are held by re-tuning): "
           f"{', '.join(unmoved) or 'none'}")

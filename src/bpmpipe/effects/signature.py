@@ -25,6 +25,7 @@ import xarray as xr
 
 from bpmpipe.data.atomic import atomic_path
 from bpmpipe.data.netcdf import check_format, load_netcdf, netcdf_attrs
+from bpmpipe.effects.registry import PHYSICAL
 from bpmpipe.errors import FileInputError, InputError
 
 #: what a signature file says it is, and the layout version this code writes and reads
@@ -143,7 +144,10 @@ def on_target(signature):
     ``tolerance_young``) measures the effect mixed with a miscalibration (at CI size,
     interlocking at eta = 1 kept UCS -14 % and E +8 % after its rounds, with a Poisson
     ratio that fell back from 0.50 to 0.27), and the levels above it would be
-    interpolated across it.  So the signature ends below the first such level.
+    interpolated across it.  So the signature ends below the first such level.  Numerical
+    artefacts are kept whole: they make the model-form term, which trimming would shrink.
+    The trimmed signature keeps the file's attrs (per-seed values of every level) for
+    its provenance; it is for fitting, not for writing back.
 
     Returns
     -------
@@ -154,7 +158,8 @@ def on_target(signature):
         ``{"what": effect, "reason": ...}`` naming the levels left out and the misses.
     """
     retuned = signature.attrs.get("retune")
-    if not isinstance(retuned, dict) or "ucs_error" not in retuned:
+    if signature.kind != PHYSICAL or not isinstance(retuned, dict) \
+            or "ucs_error" not in retuned:
         return signature, None
     tolerance = {"ucs": float(signature.attrs.get("tolerance_ucs", np.inf)),
                  "young": float(signature.attrs.get("tolerance_young", np.inf))}
@@ -165,12 +170,16 @@ def on_target(signature):
     first_miss = int(np.argmin(held)) if not held.all() else len(held)
     if first_miss == len(held):
         return signature, None
-    misses = "; ".join(
-        f"eta {signature.levels[j]:g}: UCS {100 * errors['ucs'][j]:+.1f} %, "
-        f"E {100 * errors['young'][j]:+.1f} %" for j in range(first_miss, len(held)))
-    reason = (f"levels from {signature.levels[first_miss]:g} up left out: their "
-              f"re-tuning missed the targets (tolerances UCS {100 * tolerance['ucs']:g} %, "
-              f"E {100 * tolerance['young']:g} %; {misses}), so the signature ends there")
+    def error(k, j):
+        e = errors[k][j]
+        return f"{100 * e:+.1f} %" if np.isfinite(e) else "not determined"
+
+    misses = "; ".join(f"eta {signature.levels[j]:g}: UCS {error('ucs', j)}, E "
+                       f"{error('young', j)}" for j in range(len(held)) if not held[j])
+    reason = (f"levels from {signature.levels[first_miss]:g} up left out: re-tuning "
+              f"missed the targets (tolerances UCS {100 * tolerance['ucs']:g} %, E "
+              f"{100 * tolerance['young']:g} %) at {misses}, so the signature ends "
+              f"below {signature.levels[first_miss]:g}")
     note = {"what": signature.effect, "reason": reason}
     if first_miss == 0:
         return None, note

@@ -57,6 +57,9 @@ from bpmpipe.lab.comparable import BY_NAME
 
 CRITERION = ("likelihood-ratio statistic D = deviance(no effect) - deviance(effect at its "
              "fitted eta), deviance = generalized chi-square + log det of the covariance")
+#: rows of means simulated at once by gap_power (times its trials data sets: a block of
+#: 10 x 200 over 30 features holds about 15 MB per covariance batch)
+POWER_BLOCK = 10
 PAIR_TEST = ("nested test of the best single e1 against the pairs containing it: the largest "
              "drop in deviance from e1 to a pair, against its parametric bootstrap under e1 at "
              "its fitted eta")
@@ -206,26 +209,39 @@ def gap_power(residual, signatures, means, seed=0, draws=BOOTSTRAP_DRAWS, trials
     ndarray (M,)
     """
     names, physical, _ = _signatures(residual, signatures)
+    selected = residual.select(names)
+    if not np.all(selected.sd > 0):
+        raise InputError("residual", [n for n, sd in zip(names, selected.sd, strict=True)
+                                      if not sd > 0],
+                         "every feature needs an uncertainty > 0 (lab, seeds or model form)")
     index = [residual.names.index(n) for n in names]
-    unit = residual.select(names).sd
-    residual, sigs = _standardized(residual.select(names), [s.select(names) for s in physical])
+    unit = selected.sd
+    residual, sigs = _standardized(selected, [s.select(names) for s in physical])
     targets = np.atleast_2d(np.asarray(means, float))[:, index] / unit
     rng = np.random.default_rng(seed)
-    null_chi2, null_crit = _criteria(*_draws(rng, residual, draws), sigs)
-    null_max = null_crit.max(axis=1)
-
-    def p_within(null, observed):
-        return (1 + np.sum(null[None, :] >= observed[:, None], axis=1)) / (len(null) + 1)
-
-    null_p = np.minimum(p_within(null_chi2, null_chi2), p_within(null_max, null_max))
+    null = _criteria(*_draws(rng, residual, draws), sigs)
+    null = (null[0], null[1].max(axis=1))
+    # each null draw's count of draws at least as large, itself included
+    counts = [np.sum(t[None, :] >= t[:, None], axis=1) for t in null]
     form = np.diag(residual.form_var)
-    values, covariances = residual.simulate(
-        rng, np.repeat(targets, trials, axis=0)
-        + normal_draws(rng, form, len(targets) * trials))
-    chi2, crit = _criteria(values, covariances, sigs)
-    trial_p = np.minimum(p_within(null_chi2, chi2), p_within(null_max, crit.max(axis=1)))
-    p_gap = (1 + np.sum(null_p[None, :] <= trial_p[:, None], axis=1)) / (draws + 1)
-    return (p_gap < alpha).reshape(len(targets), trials).mean(axis=1)
+    power = np.empty(len(targets))
+    for first in range(0, len(targets), POWER_BLOCK):
+        block = targets[first:first + POWER_BLOCK]
+        values, covariances = residual.simulate(
+            rng, np.repeat(block, trials, axis=0) + normal_draws(rng, form, len(block) * trials))
+        chi2, crit = _criteria(values, covariances, sigs)
+        observed = (chi2, crit.max(axis=1))
+        # min-P over the B + 1 values of each trial, as _min_p ranks them: the observed
+        # value's p within its statistic, and each null draw's with the observed one
+        # among the others
+        trial_p = np.min([(1 + np.sum(t[None, :] >= o[:, None], axis=1)) / (draws + 1)
+                          for t, o in zip(null, observed, strict=True)], axis=0)
+        null_p = np.min([(c[None, :] + (o[:, None] >= t[None, :])) / (draws + 1)
+                         for t, c, o in zip(null, counts, observed, strict=True)], axis=0)
+        p_gap = (1 + np.sum(null_p <= trial_p[:, None], axis=1)) / (draws + 1)
+        power[first:first + POWER_BLOCK] = (p_gap < alpha).reshape(len(block), trials
+                                                                    ).mean(axis=1)
+    return power
 
 
 def _separating_feature(first, second, eta_first, eta_second, measured):

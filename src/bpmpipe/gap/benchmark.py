@@ -57,7 +57,10 @@ from bpmpipe.gap.thresholds import DETECTION_POWER
 PLAN_SALT = 20261221
 #: points of the level grid the threshold is searched on, per effect
 THRESHOLD_GRID = 50
-#: simulated data sets per level of that grid (a power of 0.8 to within 0.028 sd)
+#: simulated data sets per level of that grid: a power of 0.8 to within 0.028 sd from
+#: the trials, plus the error of the one 199-draw null all levels share; the first level
+#: whose estimate reaches 0.8 is taken, so a flat power curve puts the threshold a few
+#: grid steps early or late (heterogeneity on the CI campaign: 0.48-0.56 over seeds)
 THRESHOLD_TRIALS = 200
 #: a drawn level closer than this fraction of the largest level to a measured level is
 #: drawn again ("never equal to a level its signature was measured at")
@@ -122,20 +125,24 @@ def diagnostic_residual(base_values, names, replicates, artefacts=()):
     ``base_values`` (S, F) on the diagnosis' seeds: lab replicates that scatter like
     the model's seeds, ``replicates`` of them, the seeds' shrunk covariance, and the
     model-form variance of the numerical ``artefacts``; over the features of ``names``
-    determined on every seed (the others are returned apart)."""
+    determined on every seed and with some noise (the others are returned apart)."""
     from bpmpipe.gap.residual import Residual
     from bpmpipe.gap.shrinkage import shrunk_covariance
     from bpmpipe.gap.where import model_form_variance
 
     values = np.asarray(base_values, float)
-    keep = [k for k, n in enumerate(names) if np.all(np.isfinite(values[:, k]))]
+    form = model_form_variance(list(names), list(artefacts))[0]
+    finite = np.all(np.isfinite(values), axis=0)
+    spread = np.where(finite, np.var(np.where(finite, values, 0.0), axis=0, ddof=1), 0.0)
+    # a feature equal on every seed with no model-form term has no noise to judge by
+    # (the diagnosis leaves it out too)
+    keep = [k for k in range(len(names)) if finite[k] and spread[k] + form[k] > 0.0]
     kept = tuple(names[k] for k in keep)
     values = values[:, keep]
     f = len(kept)
     residual = Residual(kept, np.zeros(f), values.var(axis=0, ddof=1),
                         np.full(f, float(replicates)), np.ones(f, bool),
-                        shrunk_covariance(values), len(values),
-                        model_form_variance(kept, list(artefacts))[0])
+                        shrunk_covariance(values), len(values), form[keep])
     return residual, [n for n in names if n not in kept]
 
 
@@ -167,18 +174,13 @@ def detection_thresholds(signatures, residual, seed=0, grid=THRESHOLD_GRID,
     from bpmpipe.gap.attribute import gap_power
 
     names = list(residual.names)
-    levels, rows, owners = {}, [], []
-    for sig in signatures:
-        levels[sig.effect] = np.linspace(0.0, sig.max_level, grid + 1)[1:]
-        for eta in levels[sig.effect]:
-            rows.append(sig.select(names).at(eta)[0])
-            owners.append(sig.effect)
-    power = gap_power(residual, signatures, np.array(rows), seed=seed, trials=trials)
     out = {}
     for sig in signatures:
-        mine = power[[k for k, o in enumerate(owners) if o == sig.effect]]
-        reached = np.flatnonzero(mine >= DETECTION_POWER)
-        out[sig.effect] = float(levels[sig.effect][reached[0]]) if len(reached) else None
+        levels = np.linspace(0.0, sig.max_level, grid + 1)[1:]
+        rows = np.array([sig.select(names).at(eta)[0] for eta in levels])
+        power = gap_power(residual, signatures, rows, seed=seed, trials=trials)
+        reached = np.flatnonzero(power >= DETECTION_POWER)
+        out[sig.effect] = float(levels[reached[0]]) if len(reached) else None
     return out
 
 
@@ -386,7 +388,8 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
         raise InputError("--effect-cases", 0, "at least one case in all")
     layout = BenchmarkLayout(Path(out))
     signatures, left_out = on_target_signatures(signatures)
-    physical = {s.effect: s for s in signatures if s.kind != NUMERICAL}
+    # a measured pair's signature is not a mechanism to draw
+    physical = {s.effect: s for s in signatures if s.kind != NUMERICAL and "+" not in s.effect}
     tests = _signature_tests(list(physical.values()))
     if not tests:
         raise InputError("--signatures", "none", "at least one physical effect's signature")

@@ -159,7 +159,8 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, runs=None,
                                           "feature could be compared on both sides"})
     elif not physical:
         result["cannot_conclude"].append({"what": "attribution", "reason": "no physical "
-                                          "effect's signature was given"})
+                                          "effect's signature was given, or none held its "
+                                          "targets at its first level"})
     else:
         # features no signature holds were listed above: compared, not attributed
         held = [n for n in before.residual.names if all(n in s.features for s in physical)]
