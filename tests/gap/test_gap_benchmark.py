@@ -20,6 +20,7 @@ from bpmpipe.gap.benchmark import (
     diagnostic_residual,
     draw_cases,
 )
+from bpmpipe.gap.synth import OUT_OF_LIBRARY
 from bpmpipe.gap.thresholds import DETECTION_POWER
 from bpmpipe.params import resolve
 from tiny_campaign import hand_signature, write_campaign
@@ -43,7 +44,10 @@ def test_the_draws_follow_the_rules():
     assert len(effects) == 12 and sum(len(c.mechanisms) == 2 for c in effects) == 4
     assert sum(not c.mechanisms for c in cases) == 5
     outside = [c for c in cases if not c.in_library]
-    assert len(outside) == 3 and all(c.mechanisms[0][0] == "grain_mix" for c in outside)
+    # the mechanisms only synth-lab has, in turn
+    assert len(outside) == 3
+    assert sorted(c.mechanisms[0][0] for c in outside) == ["cement_width", "cement_width",
+                                                           "grain_mix"]
     assert sum(c.raw for c in cases) == 10  # half brought in as raw records
     assert {c.member for c in cases} <= {-1, 0, 1, 2, 3}
     for case in effects:
@@ -170,7 +174,7 @@ def test_a_reduced_benchmark_through_the_command_line(reduced, capsys):
     names = {m[0] for c in key["cases"] for m in c["mechanisms"]}
     public = json.loads((out / "plan.json").read_text())
     assert public["cases"] == [c["ident"] for c in key["cases"]]
-    assert "grain_mix" not in json.dumps(public)
+    assert not any(name in json.dumps(public) for name in OUT_OF_LIBRARY)
     assert not any(f"{m[1]:.6g}" in json.dumps(public) for c in key["cases"]
                    for m in c["mechanisms"])
     for path in (out / "data").rglob("*"):

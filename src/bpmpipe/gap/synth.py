@@ -54,12 +54,26 @@ def _grain_mix(params, eta):
     return {"specimen.radius_ratio": params["specimen.radius_ratio"] * (1.0 + eta)}
 
 
-#: mechanisms only pseudo-lab data have: a wider grain-size mix than the model's
+def _cement_width(params, eta):
+    return {"bond.radius_multiplier": params["bond.radius_multiplier"]
+            * (1.0 - CEMENT_NARROWING * eta)}
+
+
+#: the cement bridges' radius at eta = 1, as a fraction less than the model's
+CEMENT_NARROWING = 0.6
+
+#: mechanisms only pseudo-lab data have: a wider grain-size mix than the model's, and
+#: narrower cement bridges between the grains (the parallel bond's radius, which the
+#: calibration keeps fixed: its cross-section sets how much of a bond's load is bending)
 OUT_OF_LIBRARY = {
     "grain_mix": Effect("grain_mix", PHYSICAL,
                         "R_max / R_min of the packing times (1 + eta) (1)", 1.0,
                         "grain-size distribution: Potyondy & Cundall 2004 section 4.1",
                         _grain_mix),
+    "cement_width": Effect("cement_width", PHYSICAL,
+                           f"bond radius multiplier times (1 - {CEMENT_NARROWING:g} eta) (1)",
+                           1.0, "parallel-bond radius lambda_bar R: Potyondy & Cundall 2004 "
+                           "section 3.2", _cement_width),
 }
 
 
