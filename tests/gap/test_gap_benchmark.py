@@ -102,14 +102,14 @@ def test_the_detection_threshold_is_where_the_gap_test_finds_the_effect():
     noise, _ = noise_of_hand_signatures(0.1)
     sigs = list(SIGNATURES.values())
     found = detection_thresholds(sigs, noise, seed=5, grid=10)
-    for sig in sigs[:1]:
-        eta = found[sig.effect]
-        step = sig.max_level / 10
-        assert eta is not None and step <= eta <= sig.max_level
-        below, at = gap_power(noise, sigs, np.array([sig.at(eta - step)[0],
-                                                     sig.at(eta)[0]]), seed=5, trials=400)
-        # 400 trials: each power to within 0.02 sd, the search's within 0.028
-        assert below < DETECTION_POWER + 0.07 and at > DETECTION_POWER - 0.07, (below, at)
+    sig = sigs[0]
+    eta = found[sig.effect]
+    step = sig.max_level / 10
+    assert eta is not None and step <= eta <= sig.max_level
+    below, at = gap_power(noise, sigs, np.array([sig.at(eta - step)[0], sig.at(eta)[0]]),
+                          seed=5, trials=400)
+    # 400 trials: each power to within 0.02 sd, the search's within 0.028
+    assert below < DETECTION_POWER + 0.07 and at > DETECTION_POWER - 0.07, (below, at)
     # a hundred times the noise: not found by the largest level
     noisy = detection_thresholds(sigs, noise_of_hand_signatures(10.0)[0], seed=5, grid=4,
                                  trials=50)

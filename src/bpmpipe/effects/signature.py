@@ -170,6 +170,7 @@ def on_target(signature):
     first_miss = int(np.argmin(held)) if not held.all() else len(held)
     if first_miss == len(held):
         return signature, None
+
     def error(k, j):
         e = errors[k][j]
         return f"{100 * e:+.1f} %" if np.isfinite(e) else "not determined"

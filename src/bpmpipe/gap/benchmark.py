@@ -138,11 +138,10 @@ def diagnostic_residual(base_values, names, replicates, artefacts=()):
     # (the diagnosis leaves it out too)
     keep = [k for k in range(len(names)) if finite[k] and spread[k] + form[k] > 0.0]
     kept = tuple(names[k] for k in keep)
-    values = values[:, keep]
     f = len(kept)
-    residual = Residual(kept, np.zeros(f), values.var(axis=0, ddof=1),
-                        np.full(f, float(replicates)), np.ones(f, bool),
-                        shrunk_covariance(values), len(values), form[keep])
+    residual = Residual(kept, np.zeros(f), spread[keep], np.full(f, float(replicates)),
+                        np.ones(f, bool), shrunk_covariance(values[:, keep]), len(values),
+                        form[keep])
     return residual, [n for n in names if n not in kept]
 
 
