@@ -85,6 +85,19 @@ def test_a_feature_without_noise_is_left_out_of_the_thresholds_noise():
     assert noise.names == tuple(sig.features[2:]) and np.all(noise.sd > 0)
 
 
+def test_the_thresholds_noise_holds_the_familys_term_as_the_diagnosis_does():
+    # a feature equal on every seed is kept once the family moves it; the others get
+    # the family's variance on top of nothing else (no artefacts here)
+    sig = SIGNATURES["flaws"]
+    names = list(sig.features)
+    base = np.random.default_rng(2).standard_normal((5, len(names)))
+    base[:, 0] = 1.0
+    noise, undetermined = diagnostic_residual(base, names, 3, family={names[0]: 0.5,
+                                                                      names[1]: 0.25})
+    assert undetermined == [] and noise.names == tuple(names)
+    np.testing.assert_allclose(noise.form_var, [0.5, 0.25] + [0.0] * (len(names) - 2))
+
+
 def test_the_gap_test_holds_its_level_and_gains_power_with_the_change():
     noise, undetermined = noise_of_hand_signatures(0.1)
     assert undetermined == []

@@ -8,13 +8,17 @@ import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from scipy.stats import t as student_t
 
 from bpmpipe.cli.main import main
 from bpmpipe.data.provenance import provenance
 from bpmpipe.effects.signature import write_signature
+from bpmpipe.gap.thresholds import ALPHA
+from bpmpipe.gap.where import holm
 from bpmpipe.params import resolve
 from tiny_campaign import PICK, hand_signature, write_campaign
 
@@ -132,7 +136,11 @@ def test_a_diagnosis_through_the_command_line(made, capsys):
     assert second["where"]["rows"] == result["where"]["rows"]
 
 
-def test_a_re_pick_within_the_family_comes_first(family):
+def test_a_member_of_the_family_is_no_gap_beyond_the_familys_spread(family):
+    """The family's low extreme made the data.  Against the pick alone they depart
+    (before the family's term the low end was the re-pick that closed a pick's
+    chi-square of 112); with the family's spread in the model-form term they lie within
+    what the family spans: no gap, nothing to re-pick, no effect to name."""
     root, campaign, data = family
     out = root / "gap-family"
     # the pick's specimens are those of the first diagnosis (same seeds and resolution)
@@ -140,30 +148,22 @@ def test_a_re_pick_within_the_family_comes_first(family):
     assert main(["gap", "--lab", str(data), "--campaign", str(campaign), "--out", str(out),
                  "--seeds", "2", "--quiet"]) == 0
     result = json.loads((out / "gap.json").read_text())
-    repick = result["repick"]
-    tried = {m["end"]: m for m in repick["tried"]}
-    assert set(tried) == {"low", "high", "member 0"}
     # the probes (the two ends of the family's one principal axis) are the extremes'
-    # settings again, and the predicted member one of them: read from the cache
-    family = repick["family"]
-    assert family["probes"] == [0, 4] and repick["runs"] == 4 * 2 * 1
-    # the family's linear response points at the member that made the data
-    assert family["predicted_row"] == 0
-    assert family["predicted_chi2"] < family["pick_chi2"]
-    assert tried["member 0"]["closes"] and tried["member 0"]["row"] == 0
-    # the member that made the data is nearer to them than the pick, and than the other end
-    assert tried["low"]["chi2"] < tried["low"]["pick_chi2"]
-    assert tried["low"]["chi2"] < tried["high"]["chi2"]
-    assert repick["closes"] == any(m["closes"] for m in tried.values())
-    assert (result["kind"] == "repick") == repick["closes"]
-    # measured: the low end closes it (Sigma z^2 26 against the pick's 112, no
-    # significant feature, gap test p 0.57); the high end moved Poisson's ratio away on
-    # the AVX-512 class's packings, not significantly on the AVX2 class's
-    assert result["verdict"] == "repick" and repick["closing_member"] == "low"
-    assert result["shrink"] is None and "low end" in result["statement"]
-    assert repick["attribution_at_pick"]["kind"] != "repick"
-    page = (out / "gap.html").read_text()
-    assert "a re-pick, not a missing mechanism, best explains the gap" in page
+    # settings again: run and counted once
+    assert result["family_spread"]["members"] == ["extreme low", "extreme high"]
+    rows = result["where"]["rows"]
+    assert all(r["var_form"] == pytest.approx(r["var_artefacts"] + r["var_family"])
+               for r in rows)
+    assert any(r["var_family"] > 0 and "solution family" in r["form_from"] for r in rows)
+    # without the family's term some feature is Holm-significant ...
+    alone = [r["difference"] / np.sqrt(r["var_lab"] + r["var_model"] + r["var_artefacts"])
+             for r in rows]
+    p_alone = [2 * student_t.sf(abs(z), r["df"]) for z, r in zip(alone, rows, strict=True)]
+    assert min(holm(p_alone)) < ALPHA
+    # ... with it none is, and the verdict says there is no gap
+    assert result["where"]["significant"] == []
+    assert result["verdict"] == "none" and result["repick"]["tried"] == []
+    assert result["shrink"] is None
 
 
 @pytest.mark.parametrize("argv, option", [

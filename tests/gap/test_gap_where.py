@@ -11,7 +11,13 @@ from statsmodels.stats.multitest import multipletests
 from bpmpipe.effects.signature import Signature
 from bpmpipe.errors import InputError
 from bpmpipe.gap.plots import plot_gap_map
-from bpmpipe.gap.where import discrepancy, holm, independent_names, model_form_variance
+from bpmpipe.gap.where import (
+    discrepancy,
+    family_variance,
+    holm,
+    independent_names,
+    model_form_variance,
+)
 
 
 def test_holm_hand_example():
@@ -61,6 +67,34 @@ def test_an_artefact_that_did_not_determine_a_feature_adds_nothing_to_it():
     var, covered = model_form_variance(["peak_pa"], [rate, resolution])
     np.testing.assert_allclose(var, [4.0])
     assert covered == [["resolution"]]
+
+
+def test_family_variance_by_hand():
+    # member a: changes 1, 3 on two packings -> mean 2, variance of the mean 2 / 2 = 1:
+    #   4 - 1 = 3; member b: 0.5, -0.5 -> 0 - 0.25 < 0 -> 0; member c: one packing only
+    #   (NaN on the other) determines nothing.  v = (3 + 0) / 2 on feature 0; feature 1
+    #   no member determined -> 0
+    nan = float("nan")
+    var = family_variance([[[1.0, nan], [3.0, nan]], [[0.5, nan], [-0.5, nan]],
+                           [[nan, 1.0], [7.0, nan]]])
+    np.testing.assert_allclose(var, [1.5, 0.0])
+    assert family_variance([]).shape == (0,)
+
+
+def test_the_family_term_enters_z_beside_the_artefacts():
+    lab = {"peak_pa": {"mean": 10.0, "sd": 2.0, "n": 4}}
+    gap = discrepancy(lab, ["peak_pa"], [[7.0], [9.0]],
+                      artefacts=[_artefact("resolution", [1.0], [1.0])],
+                      family={"peak_pa": 2.0, "not_a_feature": 5.0})
+    (row,) = gap.rows
+    # 1 (lab) + 1 (seeds) + 1 (artefact) + 2 (family): z = 2 / sqrt(5)
+    assert (row["var_artefacts"], row["var_family"], row["var_form"]) == (1.0, 2.0, 3.0)
+    assert row["z"] == pytest.approx(2 / np.sqrt(5))
+    assert row["form_from"] == ["resolution", "solution family"]
+    assert gap.residual.form_var.tolist() == [3.0]
+    for bad in (-1.0, float("nan")):
+        with pytest.raises(InputError, match="family"):
+            discrepancy(lab, ["peak_pa"], [[7.0], [9.0]], family={"peak_pa": bad})
 
 
 def test_model_form_enters_z():

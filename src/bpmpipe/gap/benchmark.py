@@ -119,19 +119,23 @@ def diagnostic_noise(base_values, names, replicates, artefacts=()):
     return dict(zip(names, sd, strict=True))
 
 
-def diagnostic_residual(base_values, names, replicates, artefacts=()):
+def diagnostic_residual(base_values, names, replicates, artefacts=(), family=None):
     """The noise of a lab-minus-model residual as the diagnosis sees it
     (:class:`bpmpipe.gap.residual.Residual`, value 0), from the base runs
     ``base_values`` (S, F) on the diagnosis' seeds: lab replicates that scatter like
     the model's seeds, ``replicates`` of them, the seeds' shrunk covariance, and the
-    model-form variance of the numerical ``artefacts``; over the features of ``names``
-    determined on every seed and with some noise (the others are returned apart)."""
+    model-form variance of the numerical ``artefacts`` and of the solution ``family``
+    (feature -> variance, :func:`bpmpipe.gap.repick.family_spread`); over the features
+    of ``names`` determined on every seed and with some noise (the others are returned
+    apart)."""
     from bpmpipe.gap.residual import Residual
     from bpmpipe.gap.shrinkage import shrunk_covariance
     from bpmpipe.gap.where import model_form_variance
 
     values = np.asarray(base_values, float)
-    form = model_form_variance(list(names), list(artefacts))[0]
+    family = family or {}
+    form = model_form_variance(list(names), list(artefacts))[0] + np.array(
+        [float(family.get(n, 0.0)) for n in names])
     finite = np.all(np.isfinite(values), axis=0)
     spread = np.where(finite, np.var(np.where(finite, values, 0.0), axis=0, ddof=1), 0.0)
     # a feature equal on every seed with no model-form term has no noise to judge by
@@ -375,7 +379,7 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
     from bpmpipe.data.provenance import provenance
     from bpmpipe.effects.runs import feature_names, measure_setting
     from bpmpipe.gap.diagnose import SEED_OFFSET, TARGET_FEATURES
-    from bpmpipe.gap.repick import read_family
+    from bpmpipe.gap.repick import family_spread, read_family
 
     start = time.perf_counter()
     started = time.time()
@@ -401,8 +405,12 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
     features = attributable(list(physical.values()),
                             [n for n in names if n not in TARGET_FEATURES])
     columns = [names.index(n) for n in features]
+    # the diagnosis' family term: the same members on the same packings (their runs are
+    # the cases' too)
+    family, family_record = family_spread(model, store, tests, fresh, base, features,
+                                          columns)
     noise, undetermined = diagnostic_residual(base.values[:, columns], features, replicates,
-                                              artefacts)
+                                              artefacts, family)
     thresholds = detection_thresholds(list(physical.values()), noise, seed=seed)
     family = read_family(model.layout)[2]
     cases = draw_cases(seed, thresholds, physical, len(family), **sizes)
@@ -414,6 +422,7 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
               "own_resolution": own_resolution, "detection_power": DETECTION_POWER,
               "threshold_features": list(noise.names),
               "threshold_undetermined": undetermined, "signature_levels_left_out": left_out,
+              "threshold_family": family_record["members"],
               "thresholds": thresholds,
               "not_drawn": sorted(e for e, t in thresholds.items() if t is None),
               "campaign": str(model.layout.root),

@@ -5,12 +5,14 @@ best explains it, and how far the gap shrinks once that effect is added.
 1. *Where*: the campaign's calibrated model runs every test the lab data hold (UCS, BTS,
    triaxial at the lab's confining stresses) on fresh packings; the discrepancy of every
    diagnostic feature (:func:`bpmpipe.gap.where.discrepancy`), with the numerical
-   artefacts' signatures as the model-form term.  The campaign's targets (UCS peak and
+   artefacts' signatures and the solution family's spread as the model-form term (the
+   family's extremes and probes run on the same tests and packings:
+   :func:`bpmpipe.gap.repick.family_spread`).  The campaign's targets (UCS peak and
    E of the UCS test) are matched by construction and are not evidence.
 2. *Which effect*: the residual attributed to the physical effects' signatures
    (:func:`bpmpipe.gap.attribute.attribute`).
-3. *A re-pick first*: when the pick shows a gap, the solution family's two extremes run
-   on the same tests and packings (:mod:`bpmpipe.gap.repick`); when one closes the gap
+3. *A re-pick first*: when the pick shows a gap, the solution family's members are
+   judged on the same tests and packings (:mod:`bpmpipe.gap.repick`); when one closes the gap
    the verdict is ``repick`` (no new effect), whatever the attribution said.
 4. *How far it shrinks*: the named effect at its estimated level, the base factors
    re-tuned to the targets, re-run on other fresh packings; the discrepancy before and
@@ -37,7 +39,7 @@ from bpmpipe.errors import InputError
 from bpmpipe.gap.attribute import attribute, fit_effect
 from bpmpipe.gap.labtable import lab_table, tests_of
 from bpmpipe.gap.overlay import lab_curves, model_curves, write_overlays
-from bpmpipe.gap.repick import pick_has_gap, try_repick
+from bpmpipe.gap.repick import family_spread, pick_has_gap, try_repick
 from bpmpipe.gap.report import member_words, write_gap_report
 from bpmpipe.gap.where import discrepancy
 from bpmpipe.lab.labdata import read_labdata
@@ -147,10 +149,12 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, runs=None,
     index = [names.index(n) for n in diagnostic]
     artefacts = [s for s in signatures if s.kind == NUMERICAL]
     physical = [s for s in signatures if s.kind != NUMERICAL]
-    before = discrepancy(lab, diagnostic, base.values[:, index], artefacts)
+    family, family_record = family_spread(model, store, tests, fresh, base, diagnostic,
+                                          index)
+    before = discrepancy(lab, diagnostic, base.values[:, index], artefacts, family=family)
     result = {"lab": str(lab_path), "campaign": str(model.layout.root),
               "lab_tests": [t.label for t in tests], "seeds": fresh,
-              "target_features": list(targeted),
+              "target_features": list(targeted), "family_spread": family_record,
               "where": before.to_json(), "cannot_conclude": cannot + before.cannot_conclude,
               "verdict": "cannot conclude", "kind": "cannot conclude"}
     attribution, attributed = None, None
@@ -187,7 +191,7 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, runs=None,
         result["where"] = before.to_json()
     result["repick"] = _repick(result, model, store, tests, fresh, base, before, lab,
                                diagnostic, index, artefacts, physical, attribution,
-                               attributed, seed)
+                               attributed, seed, family)
     result["shrink"] = result["runner_up_shrink"] = None
     if result["repick"]["closes"]:
         result["cannot_conclude"].append({"what": "shrink", "reason": "a re-pick within "
@@ -197,7 +201,7 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, runs=None,
         result["shrink"], result["runner_up_shrink"] = named_and_runner_up_shrinks(
             attribution, attributed, usable, seed, model=model, store=store, tests=tests,
             base=base, before=before, lab=lab, diagnostic=diagnostic, index=index,
-            artefacts=artefacts, first_seed=first + seeds, seeds=seeds)
+            artefacts=artefacts, family=family, first_seed=first + seeds, seeds=seeds)
     elif attribution is not None:
         result["cannot_conclude"].append({"what": "shrink", "reason":
                                           f"the verdict is {attribution.verdict!r}: no "
@@ -215,14 +219,14 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, runs=None,
 
 
 def _repick(result, model, store, tests, seeds, base, before, lab, diagnostic, index,
-            artefacts, physical, attribution, attributed, seed):
+            artefacts, physical, attribution, attributed, seed, family):
     """The re-pick within the solution family (:mod:`bpmpipe.gap.repick`), tried when
     the pick shows a gap; when a member closes it, the verdict says so."""
     if not pick_has_gap(before, attribution):
         return {"tried": [], "closes": False, "runs": 0, "simulated": 0,
                 "reason": "no significant gap at the pick: nothing for a re-pick to close"}
     repick = try_repick(model, store, tests, seeds, base, before, lab, diagnostic, index,
-                        artefacts, physical, attributed, seed=seed)
+                        artefacts, physical, attributed, seed=seed, family=family)
     if repick.get("reason"):
         result["cannot_conclude"].append({"what": "repick", "reason": repick["reason"]})
     if repick["closes"]:
@@ -298,7 +302,7 @@ def _added(attribution, effect, before, attributed, by_name, seed):
 
 
 def _measure_shrink(model, store, tests, base, before, lab, diagnostic, index, artefacts,
-                    first_seed, seeds, plan):
+                    first_seed, seeds, plan, family=None):
     """The gap before and after the effect(s) of ``plan`` (:func:`_added`) at their
     levels, re-tuned to the targets, on fresh packings.
 
@@ -314,7 +318,8 @@ def _measure_shrink(model, store, tests, base, before, lab, diagnostic, index, a
         if tests[0].kind == "ucs" else base.targets
     after_runs = measure_setting(store, model.params, setting, fresh, tests, wanted=wanted,
                                  tolerances=model.tolerances)
-    after = discrepancy(lab, diagnostic, after_runs.values[:, index], artefacts)
+    after = discrepancy(lab, diagnostic, after_runs.values[:, index], artefacts,
+                        family=family)
     measured = _shrink(before, after, held_out)
     overall = _shrink(before, after, list(before.residual.names))
     # with no gap left, each z^2 is about 1: the chi2 the shrink cannot go below

@@ -41,10 +41,18 @@ A member *closes* the gap when
   significant either (``attribute``'s ``tests.gap_p`` >= alpha): a gap spread thinly
   over many features is still a gap.
 
+The extremes and the probes are run for every diagnosis, re-pick or not: their changes
+from the pick are the solution family's term of the discrepancy's uncertainty
+(:func:`family_spread`, :func:`bpmpipe.gap.where.family_variance`), so the pick's gap,
+and each member's, is a gap beyond what the family spans; a data set that one member
+made shows no gap unless it departs beyond the family's spread.  Their cost, (2 +
+probes) x packings x tests runs, is paid by every diagnosis, and shared by every
+diagnosis of one campaign on the same fresh packings.
+
 The re-pick is tried only when the pick shows a gap (a Holm-significant feature or a
-significant gap test).  Its cost is (2 + probes + 1) x packings x tests runs (the UCS
-runs come first, for the targets, and are reused for the features); the probes and
-members of one campaign are shared by every diagnosis on the same fresh packings.
+significant gap test); beyond the family term's runs it costs the best predicted
+member's, packings x tests runs (the UCS runs come first, for the targets, and are
+reused for the features).
 """
 
 import warnings
@@ -58,7 +66,7 @@ from bpmpipe.effects.runs import measure_setting
 from bpmpipe.errors import FileInputError
 from bpmpipe.gap.attribute import attribute
 from bpmpipe.gap.thresholds import ALPHA
-from bpmpipe.gap.where import discrepancy
+from bpmpipe.gap.where import discrepancy, family_variance
 from bpmpipe.params import resolve
 
 #: most principal axes of the solution family whose two ends are probed
@@ -165,6 +173,55 @@ def chi2_over(gap_map, names):
     return float(sum(z[n] ** 2 for n in names if n in z))
 
 
+def family_spread(model, store, tests, seeds, base, diagnostic, index):
+    """The solution family's term of the discrepancy
+    (:func:`bpmpipe.gap.where.family_variance`): the family's extremes and probes (the
+    members the re-pick runs) on the pick's packings, each paired with the pick's runs
+    ``base``.
+
+    Returns
+    -------
+    variance : dict
+        Diagnostic feature -> v_fam (empty when the campaign records no family).
+    record : dict
+        ``members`` (the members run: ``extreme <end>`` or ``member <row>``) and
+        ``reason`` when there are none.
+    """
+    members, reason = family_extremes(model.layout)
+    if not members:
+        return {}, {"members": [], "reason": reason}
+    settings = {f"extreme {m['end']}": m["natural"] for m in members}
+    try:
+        _, coded, natural = read_family(model.layout)
+    except FileInputError as error:
+        coded, reason = (), str(error)
+    else:
+        reason = None
+    if len(coded) >= FAMILY_MIN_MEMBERS:
+        for r in probe_rows(coded):
+            # a probe at an extreme's factors (the ends of a one-axis family) is the
+            # same member: counted once
+            if not any(_same_member(natural[r], other) for other in settings.values()):
+                settings[f"member {r}"] = natural[r]
+    own = base.values[:, index]
+    changes = [measure_setting(store, resolve(values.items(), base=model.params), (),
+                               seeds, tests).values[:, index] - own
+               for values in settings.values()]
+    variance = family_variance(changes)
+    record = {"members": list(settings), "features": list(diagnostic),
+              "variance": variance.tolist()}
+    if reason:
+        record["reason"] = f"the extremes only: {reason}"
+    return dict(zip(diagnostic, variance.tolist(), strict=True)), record
+
+
+def _same_member(a, b):
+    """True when the factor values ``a`` and ``b`` (dicts) are the same member (to the
+    precision of family.csv's and optimum.json's numbers)."""
+    return a.keys() == b.keys() and all(np.isclose(a[k], b[k], rtol=1e-9, atol=0.0)
+                                        for k in a)
+
+
 def pick_has_gap(before, attribution):
     """True when the pick shows a gap worth re-picking for: a Holm-significant feature,
     or a significant gap test of the attribution."""
@@ -174,7 +231,7 @@ def pick_has_gap(before, attribution):
 
 
 def try_repick(model, store, tests, seeds, base, before, lab, diagnostic, index,
-               artefacts, physical, attribution_features, seed=0):
+               artefacts, physical, attribution_features, seed=0, family=None):
     """Run the family's extremes and its best predicted member on ``tests`` at the
     pick's ``seeds`` and say whether one closes the gap (module docstring).
 
@@ -199,6 +256,9 @@ def try_repick(model, store, tests, seeds, base, before, lab, diagnostic, index,
         The features the pick's attribution used (the gap test runs on these).
     seed : int
         Seed of the gap test's bootstrap.
+    family : dict, optional
+        The solution family's variance per feature (:func:`family_spread`), in every
+        member's discrepancy as in the pick's.
 
     Returns
     -------
@@ -222,7 +282,8 @@ def try_repick(model, store, tests, seeds, base, before, lab, diagnostic, index,
                                seeds, tests)
 
     def judged(member, runs):
-        gap = discrepancy(lab, diagnostic, runs.values[:, index], artefacts)
+        gap = discrepancy(lab, diagnostic, runs.values[:, index], artefacts,
+                          family=family)
         errors = retune.target_errors(runs.targets, base.targets)
         holds = retune.within(errors, model.tolerances)
         gap_p = _gap_p(gap, physical, attribution_features, seed)

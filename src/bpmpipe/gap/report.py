@@ -275,7 +275,9 @@ def _features(result):
             "(the specimens' scatter / √specimens, or a stated sd), the calibrated model's "
             "mean over its fresh packings with the standard deviation of that mean, the "
             "model-form term (what the model's numerical settings, resolution and loading "
-            "rate, could move the feature by), the standardized departure z, and whether "
+            "rate, could move the feature by, and how far it differs across the other "
+            "micro-parameter sets that fit the targets as well as the chosen one), the "
+            "standardized departure z, and whether "
             "it is significant once all features are tested together (Holm). The "
             "calibration targets (UCS and E of the UCS test) are matched by construction "
             "and are not listed.</p>", _table(table, classes)]

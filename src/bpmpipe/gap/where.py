@@ -7,11 +7,20 @@ as in the implausibility of history matching, Craig et al. 1997, Vernon et al. 2
     z_f = (lab mean - model mean) / sqrt(v_lab / n_lab + v_model / n_seeds + v_form),
 
 v_lab the replicates' variance (or a stated sd^2), v_model the variance over the model's
-seeds, v_form the model-form term.  The model-form rule: each numerical artefact a
-(resolution, loading rate, ...) could have moved the feature by up to
-m_af = max |signature change| over its levels in [0, L_a] (L_a its plausible level, by
-default its largest measured one); that largest change is taken as one standard
-deviation of an independent error, so v_form = sum_a m_af^2.
+seeds, v_form the model-form term, the sum of two independent errors:
+
+* the numerical artefacts (resolution, loading rate, ...): artefact a could have moved
+  the feature by up to m_af = max |signature change| over its levels in [0, L_a] (L_a
+  its plausible level, by default its largest measured one); that largest change is
+  taken as one standard deviation of an independent error, so v_art = sum_a m_af^2.
+  The signatures' own sampling noise is left in m_af on purpose: it also stands for
+  what the artefacts do away from the pick, where no signature was measured (debiased,
+  a false gap of z -6.8 came out on a control's BTS: docs/gap.md, *Limits*).
+* the solution family (:func:`family_variance`): the targets do not identify the base
+  factors, so the rock may be any member of the family as well as the pick; the
+  members' changes from the pick, paired on the same packings, give
+  v_fam = mean_m max(0, d_mf^2 - var d_mf): the parameter uncertainty of a calibrated
+  prediction (Kennedy & O'Hagan 2001).
 
 The two-sided p of z is read from Student's t with the Welch-Satterthwaite degrees of
 freedom of the two estimated variances (the model-form term and a stated sd count as
@@ -20,6 +29,7 @@ features are tested together with Holm's step-down correction (Holm 1979), which
 the family-wise error rate at ``alpha`` under any dependence between the features.
 """
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -75,8 +85,8 @@ def holm(p):
 
 
 def model_form_variance(names, artefacts, levels=None):
-    """v_form per feature: sum over the artefacts of the square of the largest change
-    their signature makes within [0, plausible level].
+    """v_art per feature: sum over the artefacts of the square of the largest change
+    their signature makes within [0, plausible level] (module docstring).
 
     Parameters
     ----------
@@ -113,6 +123,38 @@ def model_form_variance(names, artefacts, levels=None):
     return variance, covered
 
 
+def family_variance(changes):
+    """v_fam per feature: the mean over the family's members of the squared mean change
+    from the pick, less its sampling variance (floored at 0; module docstring).
+
+    Parameters
+    ----------
+    changes : sequence of array (S, F)
+        Per member, its features less the pick's on the same packings (paired), NaN
+        where either side did not give the feature.
+
+    Returns
+    -------
+    ndarray (F,)
+        0 for a feature no member determined (on at least 2 packings).
+    """
+    changes = [np.asarray(c, float) for c in changes]
+    if not changes:
+        return np.zeros(0)
+    excess = np.zeros(changes[0].shape[1])
+    members = np.zeros(changes[0].shape[1])
+    for change in changes:
+        n = np.sum(np.isfinite(change), axis=0)
+        ok = n >= 2
+        with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a feature NaN on every seed
+            mean = np.nanmean(change, axis=0)
+            noise = np.nanvar(change, axis=0, ddof=1) / n
+        excess += np.where(ok, np.clip(np.nan_to_num(mean ** 2 - noise), 0.0, None), 0.0)
+        members += ok
+    return np.divide(excess, members, out=np.zeros_like(excess), where=members > 0)
+
+
 def _lab_variance(row):
     """(variance of one measurement, count, replicated, degrees of freedom) or a reason."""
     n = row.get("n") or 1
@@ -132,8 +174,9 @@ class GapMap:
     ----------
     rows : list of dict
         Per concluded feature: ``feature``, ``test``, ``stage``, ``lab_mean``,
-        ``model_mean``, ``difference``, ``var_lab``, ``var_model``, ``var_form``,
-        ``form_from`` (the artefacts that made ``var_form``), ``z``, ``df``, ``p``,
+        ``model_mean``, ``difference``, ``var_lab``, ``var_model``, ``var_form`` (the
+        model-form term: ``var_artefacts`` + ``var_family``), ``form_from`` (the
+        artefacts, and ``solution family``, that made it), ``z``, ``df``, ``p``,
         ``p_adjusted``, ``significant``, ``function_of_others``.
     cannot_conclude : list of dict
         ``{feature, reason}`` for every feature that could not be tested.
@@ -176,7 +219,7 @@ class GapMap:
 
 
 def discrepancy(lab, model_names, model_seeds, artefacts=(), artefact_levels=None,
-                alpha=ALPHA):
+                alpha=ALPHA, family=None):
     """The standardized lab-model discrepancy of every feature, Holm-corrected.
 
     Parameters
@@ -195,6 +238,9 @@ def discrepancy(lab, model_names, model_seeds, artefacts=(), artefact_levels=Non
     artefact_levels : dict, optional
         Plausible level per artefact (default: its largest measured level).
     alpha : float
+    family : mapping, optional
+        Feature name -> the solution family's variance (:func:`family_variance`);
+        default none.
 
     Returns
     -------
@@ -208,7 +254,14 @@ def discrepancy(lab, model_names, model_seeds, artefacts=(), artefact_levels=Non
     if not 0.0 < alpha < 1.0:
         raise InputError("alpha", alpha, "must be in (0, 1)")
     names = list(dict.fromkeys([*lab, *model_names]))
-    form_var, form_from = model_form_variance(names, artefacts, artefact_levels)
+    artefact_var, form_from = model_form_variance(names, artefacts, artefact_levels)
+    family = family or {}
+    family_var = np.array([float(family.get(n, 0.0)) for n in names])
+    if not np.all(np.isfinite(family_var) & (family_var >= 0.0)):
+        raise InputError("family", family_var.tolist(), "variances, finite and >= 0")
+    form_var = artefact_var + family_var
+    form_from = [[*sources, "solution family"] if v > 0.0 else sources
+                 for sources, v in zip(form_from, family_var, strict=True)]
     rows, cannot = [], []
     for i, name in enumerate(names):
         prefix, base = split_name(name)
@@ -248,6 +301,8 @@ def discrepancy(lab, model_names, model_seeds, artefacts=(), artefact_levels=Non
                      "lab_mean": float(row["mean"]), "model_mean": float(column.mean()),
                      "difference": float(difference), "var_lab": v_lab / n_lab,
                      "var_model": float(v_model), "var_form": float(form_var[i]),
+                     "var_artefacts": float(artefact_var[i]),
+                     "var_family": float(family_var[i]),
                      "form_from": form_from[i], "z": float(z), "df": float(df),
                      "p": float(2.0 * student_t.sf(abs(z), df))})
     for row, adjusted in zip(rows, holm([r["p"] for r in rows]), strict=True):
