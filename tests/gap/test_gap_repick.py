@@ -1,7 +1,8 @@
 """The re-pick's inputs and trigger without a run: the family's extremes read from
 optimum.json (or why there are none), when the pick has a gap worth re-picking for, and
 the family-wide prediction (probes, linear response, predicted sum of z^2) on exact
-answers.  The runs themselves are tested end to end in test_gap_cli.py."""
+answers; the members judged with the family's term (runs stubbed).  The runs themselves
+are tested end to end in test_gap_cli.py."""
 
 import json
 from types import SimpleNamespace
@@ -10,7 +11,9 @@ import numpy as np
 import pytest
 
 from bpmpipe.campaign.layout import CampaignLayout
+from bpmpipe.effects.runs import SettingResult
 from bpmpipe.errors import FileInputError
+from bpmpipe.gap import repick
 from bpmpipe.gap.repick import (
     chi2_over,
     family_extremes,
@@ -20,7 +23,7 @@ from bpmpipe.gap.repick import (
     probe_rows,
     read_family,
 )
-from bpmpipe.gap.where import GapMap
+from bpmpipe.gap.where import GapMap, discrepancy
 
 
 def _layout(tmp_path, record):
@@ -127,3 +130,35 @@ def test_the_family_is_read_from_family_csv(tmp_path):
     (tmp_path / "family.csv").write_text("coded.bond.cohesion\n0.1\n")
     with pytest.raises(FileInputError, match="family.csv"):
         read_family(layout)
+
+
+def test_every_member_judged_carries_the_familys_term(monkeypatch):
+    """The extreme and the best predicted member are judged with the same family
+    variance as the pick (a regression: the best member was once judged without it)."""
+    names, family = ["ucs:poisson"], {"ucs:poisson": 4e-4}
+    lab = {"ucs:poisson": {"mean": 0.30, "sd": 0.01, "n": 3}}
+    targets = {"ucs": 1.0, "young": 1.0}
+
+    def runs(value):
+        return SettingResult(np.full((3, 1), value) + [[0.0], [0.01], [-0.01]], targets)
+
+    base = runs(0.20)
+    by_member = {0.0: runs(0.25), 7.0: runs(0.29)}
+    monkeypatch.setattr(repick, "family_extremes", lambda layout: (
+        [{"end": "low", "varied": "x", "natural": {"x": 0.0}}], None))
+    monkeypatch.setattr(repick, "resolve", lambda items, base: dict(items))
+    monkeypatch.setattr(repick, "measure_setting",
+                        lambda store, params, setting, seeds, tests: by_member[params["x"]])
+    monkeypatch.setattr(repick, "_family_prediction", lambda *args: (
+        {"probes": [], "features": names}, (7, {"x": 7.0}, by_member[7.0])))
+    model = SimpleNamespace(layout=None, params={}, tolerances={"ucs": 0.05, "young": 0.05})
+    before = discrepancy(lab, names, base.values, family=family)
+    found = repick.try_repick(model, SimpleNamespace(simulated=[]), [], [1, 2, 3], base,
+                              before, lab, names, [0], [], [], None, family=family)
+    assert [m["end"] for m in found["tried"]] == ["low", "member 7"]
+    for member in found["tried"]:
+        (row,) = member["where"]["rows"]
+        assert row["var_family"] == 4e-4 and "solution family" in row["form_from"]
+    # 0.30 - 0.29 over sqrt(0.01^2 / 3 + 0.01^2 / 3 + 4e-4): within the family's spread
+    assert found["closes"] and found["closing_member"] == "member 7"
+    assert found["family"] == {"probes": [], "features": names}

@@ -85,16 +85,17 @@ def test_the_family_term_enters_z_beside_the_artefacts():
     lab = {"peak_pa": {"mean": 10.0, "sd": 2.0, "n": 4}}
     gap = discrepancy(lab, ["peak_pa"], [[7.0], [9.0]],
                       artefacts=[_artefact("resolution", [1.0], [1.0])],
-                      family={"peak_pa": 2.0, "not_a_feature": 5.0})
+                      family={"peak_pa": 2.0})
     (row,) = gap.rows
     # 1 (lab) + 1 (seeds) + 1 (artefact) + 2 (family): z = 2 / sqrt(5)
     assert (row["var_artefacts"], row["var_family"], row["var_form"]) == (1.0, 2.0, 3.0)
     assert row["z"] == pytest.approx(2 / np.sqrt(5))
     assert row["form_from"] == ["resolution", "solution family"]
     assert gap.residual.form_var.tolist() == [3.0]
-    for bad in (-1.0, float("nan")):
+    for bad in ({"peak_pa": -1.0}, {"peak_pa": float("nan")}, {"peak_pa": None},
+                {"peak_pa": 1.0, "peak": 1.0}, np.array([1.0])):
         with pytest.raises(InputError, match="family"):
-            discrepancy(lab, ["peak_pa"], [[7.0], [9.0]], family={"peak_pa": bad})
+            discrepancy(lab, ["peak_pa"], [[7.0], [9.0]], family=bad)
 
 
 def test_model_form_enters_z():

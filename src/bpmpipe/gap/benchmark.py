@@ -106,7 +106,9 @@ def diagnostic_noise(base_values, names, replicates, artefacts=()):
     """Per feature the sd of a lab-minus-model difference of means as the diagnosis
     sees it (:mod:`bpmpipe.gap.where`): the model's seed variance times (1 / replicates
     + 1 / seeds), from the base runs ``base_values`` (S, F) on the diagnosis' seeds,
-    plus the model-form variance of the numerical ``artefacts``."""
+    plus the model-form variance of the numerical ``artefacts`` (not the solution
+    family's: that needs the family's runs, which a separability check does not make,
+    so its noise is the diagnosis' less that term)."""
     from bpmpipe.gap.where import model_form_variance
 
     values = np.asarray(base_values, float)
@@ -130,12 +132,11 @@ def diagnostic_residual(base_values, names, replicates, artefacts=(), family=Non
     apart)."""
     from bpmpipe.gap.residual import Residual
     from bpmpipe.gap.shrinkage import shrunk_covariance
-    from bpmpipe.gap.where import model_form_variance
+    from bpmpipe.gap.where import family_of, model_form_variance
 
     values = np.asarray(base_values, float)
-    family = family or {}
-    form = model_form_variance(list(names), list(artefacts))[0] + np.array(
-        [float(family.get(n, 0.0)) for n in names])
+    form = model_form_variance(list(names), list(artefacts))[0] + family_of(family,
+                                                                          list(names))
     finite = np.all(np.isfinite(values), axis=0)
     spread = np.where(finite, np.var(np.where(finite, values, 0.0), axis=0, ddof=1), 0.0)
     # a feature equal on every seed with no model-form term has no noise to judge by

@@ -52,7 +52,8 @@ diagnosis of one campaign on the same fresh packings.
 The re-pick is tried only when the pick shows a gap (a Holm-significant feature or a
 significant gap test); beyond the family term's runs it costs the best predicted
 member's, packings x tests runs (the UCS runs come first, for the targets, and are
-reused for the features).
+reused for the features).  Its record's ``runs`` counts every run it reads, the family
+term's included.
 """
 
 import warnings
@@ -296,19 +297,20 @@ def try_repick(model, store, tests, seeds, base, before, lab, diagnostic, index,
 
     extreme_runs = [runs_of(m["natural"]) for m in members]
     tried = [judged(m, r) for m, r in zip(members, extreme_runs, strict=True)]
-    family, best = _family_prediction(model, before, diagnostic, index, base, members,
-                                      extreme_runs, runs_of)
-    runs = len(members) + len(family.get("probes", []))
+    # not ``family``: judged() reads that name (the variance) when it is called
+    prediction, best = _family_prediction(model, before, diagnostic, index, base, members,
+                                          extreme_runs, runs_of)
+    runs = len(members) + len(prediction.get("probes", []))
     if best is not None:
         row, natural, runs_at_best = best
         tried.append(judged({"end": f"member {row}", "varied": None, "row": row,
                              "natural": natural}, runs_at_best))
-        runs += row not in family["probes"]
+        runs += row not in prediction["probes"]
     closing = [m for m in tried if m["closes"]]
     chosen = min(closing, key=lambda m: m["chi2"]) if closing else None
     return {"tried": tried, "pick_chi2": chi2_over(before, common), "features": common,
             "closes": chosen is not None,
-            "closing_member": chosen["end"] if chosen else None, "family": family,
+            "closing_member": chosen["end"] if chosen else None, "family": prediction,
             "runs": runs * len(seeds) * len(tests),
             "simulated": len(store.simulated) - simulated,
             "criterion": "targets within the campaign's tolerance of the pick's, no "

@@ -155,6 +155,28 @@ def family_variance(changes):
     return np.divide(excess, members, out=np.zeros_like(excess), where=members > 0)
 
 
+def family_of(family, names):
+    """The family variance of each of ``names`` from the mapping ``family`` (0 where it
+    has none), checked: finite, >= 0, and every key a feature of ``names``."""
+    if family is None:
+        return np.zeros(len(names))
+    if not hasattr(family, "items"):
+        raise InputError("family", type(family).__name__, "a mapping feature name -> "
+                         "variance (bpmpipe.gap.repick.family_spread)")
+    unknown = sorted(set(family) - set(names))
+    if unknown:
+        raise InputError("family", ", ".join(map(str, unknown)),
+                         "features of the lab data or the model")
+    for name, value in family.items():
+        try:
+            ok = np.isfinite(float(value)) and float(value) >= 0.0
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise InputError(f"family[{name}]", value, "a variance, finite and >= 0")
+    return np.array([float(family.get(n, 0.0)) for n in names])
+
+
 def _lab_variance(row):
     """(variance of one measurement, count, replicated, degrees of freedom) or a reason."""
     n = row.get("n") or 1
@@ -255,10 +277,7 @@ def discrepancy(lab, model_names, model_seeds, artefacts=(), artefact_levels=Non
         raise InputError("alpha", alpha, "must be in (0, 1)")
     names = list(dict.fromkeys([*lab, *model_names]))
     artefact_var, form_from = model_form_variance(names, artefacts, artefact_levels)
-    family = family or {}
-    family_var = np.array([float(family.get(n, 0.0)) for n in names])
-    if not np.all(np.isfinite(family_var) & (family_var >= 0.0)):
-        raise InputError("family", family_var.tolist(), "variances, finite and >= 0")
+    family_var = family_of(family, names)
     form_var = artefact_var + family_var
     form_from = [[*sources, "solution family"] if v > 0.0 else sources
                  for sources, v in zip(form_from, family_var, strict=True)]
