@@ -408,10 +408,10 @@ def plan(model, signatures, out, *, seed, replicates=3, seeds=5, own_resolution=
     columns = [names.index(n) for n in features]
     # the diagnosis' family term: the same members on the same packings (their runs are
     # the cases' too)
-    family, family_record = family_spread(model, store, tests, fresh, base, features,
-                                          columns)
+    family_var, family_record = family_spread(model, store, tests, fresh, base, features,
+                                              columns)
     noise, undetermined = diagnostic_residual(base.values[:, columns], features, replicates,
-                                              artefacts, family)
+                                              artefacts, family_var)
     thresholds = detection_thresholds(list(physical.values()), noise, seed=seed)
     family = read_family(model.layout)[2]
     cases = draw_cases(seed, thresholds, physical, len(family), **sizes)

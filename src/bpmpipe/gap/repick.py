@@ -192,12 +192,11 @@ def family_spread(model, store, tests, seeds, base, diagnostic, index):
     if not members:
         return {}, {"members": [], "reason": reason}
     settings = {f"extreme {m['end']}": m["natural"] for m in members}
+    coded, reason = (), None
     try:
         _, coded, natural = read_family(model.layout)
     except FileInputError as error:
-        coded, reason = (), str(error)
-    else:
-        reason = None
+        reason = str(error)
     if len(coded) >= FAMILY_MIN_MEMBERS:
         for r in probe_rows(coded):
             # a probe at an extreme's factors (the ends of a one-axis family) is the
