@@ -14,6 +14,12 @@ test:
   # 47 samples up to the peak, too few for the tangent-profile, rounding and post-peak
   # features, which the gap diagnosis then had to leave out (sampling is output only)
   sample_every: 10
+  # the platens start from rest and reach the loading speed over 3 P-wave transits
+  # (bpmpipe.lab.ramp): at full speed from the first step a curve starts with an impact
+  # kink, 3 % of the peak on 2e-5 of strain, which no real specimen has and on which
+  # the importer seats a raw record 2.6 rows early (0.8 with the ramp; UCS within the
+  # seed scatter, E within 0.2 %, 3 % more steps: measured on seeds 1-3, docs/lab-data.md)
+  ramp_transits: 3.0
 
 # 16 factorial + 10 axial + 3 centre = 29 runs (centre c01 on the common seed 1, c02 and
 # c03 on seeds 2 and 3: 2 degrees of freedom of seed-to-seed scatter)

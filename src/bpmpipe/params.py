@@ -140,6 +140,11 @@ SPECS = {
     "test.strain_per_step": _pos(None, "1", "expert override of the loading rate: strain "
                                  "per time step; null = from test.strain_per_transit",
                                  nullable=True),
+    "test.ramp_transits": Spec(0.0, "1", "platens brought from rest to their loading speed "
+                               "over this many P-wave transits of the specimen, as a half "
+                               "cosine (UCS and triaxial; bpmpipe.lab.ramp); 0 = at full "
+                               "speed from the first step", low=0.0, low_open=False,
+                               high=100.0, high_open=False),
     "test.timestep_safety": Spec(0.8, "1", "time step = safety * the stability limit "
                                  "2 / (omega_max sqrt(1 + damping)) of the packing",
                                  low=0.0, high=1.0, high_open=False),

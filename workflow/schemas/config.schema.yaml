@@ -289,6 +289,7 @@ properties:
     properties:
       strain_per_transit: {type: number, description: "loading rate: strain while a P-wave crosses the specimen once"}
       strain_per_step: {type: [number, "null"], description: "expert override of the loading rate: strain per time step; null = from strain_per_transit"}
+      ramp_transits: {type: number, description: "platens brought from rest to the loading speed over this many P-wave transits (UCS, triaxial); 0 = full speed at once"}
       timestep_safety: {type: number, description: "time step = safety * the packing's stability limit"}
       timestep: {type: [number, "null"], description: "fixed time step; null = safety * stability limit [s]"}
       stop_fraction: {type: number, description: "stop when post-peak stress < fraction * peak"}

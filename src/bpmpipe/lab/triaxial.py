@@ -35,6 +35,7 @@ from bpmpipe.lab.curves import rows_to_curves
 from bpmpipe.lab.driver import Checkpoint, Restart, first_progress, run_loading
 from bpmpipe.lab.features import curve_features
 from bpmpipe.lab.harness import TestResult, build_model, platen_speed, run_record, set_timestep
+from bpmpipe.lab.ramp import ramp_state, restore_ramp, start_platens
 from bpmpipe.lab.stopping import PeakWatch
 from bpmpipe.specimen.genesis import Specimen
 
@@ -100,12 +101,13 @@ class TriaxialLoading:
                "axial_stress", "confining_stress", "deviator_stress", "breaks_tension",
                "breaks_shear")
 
-    def __init__(self, cylinder, sigma3, height0, radius0, consolidation_steps):
+    def __init__(self, cylinder, sigma3, height0, radius0, consolidation_steps, ramp=None):
         self.cylinder = cylinder
         self.sigma3 = sigma3
         self.height0 = height0
         self.radius0 = radius0
         self.consolidation_steps = consolidation_steps
+        self.ramp = ramp
 
     @classmethod
     def start(cls, model, params, progress):
@@ -134,10 +136,8 @@ class TriaxialLoading:
                                if sigma3 > 0 else 0)
         w = model.walls
         height0 = float(w.point[1, 2] - w.point[0, 2])
-        speed = platen_speed(params, height0, model.dt)
-        w.velocity[0] = [0.0, 0.0, speed]
-        w.velocity[1] = [0.0, 0.0, -speed]
-        return cls(cylinder, sigma3, height0, cylinder.radius, consolidation_steps)
+        ramp = start_platens(model, params, height0, platen_speed(params, height0, model.dt))
+        return cls(cylinder, sigma3, height0, cylinder.radius, consolidation_steps, ramp)
 
     def sample(self, model):
         w, cylinder = model.walls, self.cylinder
@@ -163,6 +163,7 @@ class TriaxialLoading:
         own = {"sigma3": self.sigma3, "height0": self.height0, "radius0": self.radius0,
                "consolidation_steps": self.consolidation_steps}
         own.update({f"cylinder_{k}": v for k, v in self.cylinder.state().items()})
+        own.update(ramp_state(self.ramp))
         return own
 
     @classmethod
@@ -174,7 +175,7 @@ class TriaxialLoading:
                           if k.startswith("cylinder_")})
         model.add_boundary(cylinder)
         return cls(cylinder, state["sigma3"], state["height0"], state["radius0"],
-                   int(state["consolidation_steps"]))
+                   int(state["consolidation_steps"]), restore_ramp(model, state))
 
 
 def run_triaxial(specimen: Specimen, params: dict, progress: Callable[[str], None] | None = None,

@@ -28,6 +28,7 @@ from bpmpipe.lab.harness import (
     set_timestep,
 )
 from bpmpipe.lab.measure import ucs_responses
+from bpmpipe.lab.ramp import ramp_state, restore_ramp, start_platens
 from bpmpipe.lab.stopping import PeakFraction
 from bpmpipe.specimen.genesis import Specimen
 
@@ -83,10 +84,11 @@ class UcsLoading:
     columns = ("step", "time", "axial_strain", "lateral_strain", "axial_stress",
                "breaks_tension", "breaks_shear")
 
-    def __init__(self, height0, area0, gauge):
+    def __init__(self, height0, area0, gauge, ramp=None):
         self.height0 = height0
         self.area0 = area0
         self.gauge = gauge
+        self.ramp = ramp
 
     @classmethod
     def start(cls, model, specimen, params):
@@ -98,10 +100,9 @@ class UcsLoading:
             np.zeros((2, 3)), params["test.platen_friction"], model.particles.count)
         model.rebuild()
         set_timestep(model, params)  # with the platens' contacts
-        speed = platen_speed(params, height0, model.dt)
-        model.walls.velocity[:] = [[0.0, 0.0, speed], [0.0, 0.0, -speed]]
+        ramp = start_platens(model, params, height0, platen_speed(params, height0, model.dt))
         gauge = LateralGauge.place(model, bottom, top, 0.5 * specimen.attrs["diameter"])
-        return cls(height0, math.pi * (0.5 * specimen.attrs["diameter"]) ** 2, gauge)
+        return cls(height0, math.pi * (0.5 * specimen.attrs["diameter"]) ** 2, gauge, ramp)
 
     def sample(self, model):
         w = model.walls
@@ -127,14 +128,17 @@ class UcsLoading:
         g = self.gauge
         return {"height0": self.height0, "area0": self.area0, "gauge_gid": g.gid,
                 "gauge_rho0": g.rho0, "gauge_centre_x": g.centre[0],
-                "gauge_centre_y": g.centre[1], "gauge_radius": g.radius}
+                "gauge_centre_y": g.centre[1], "gauge_radius": g.radius,
+                **ramp_state(self.ramp)}
 
     @classmethod
-    def restore(cls, state):
+    def restore(cls, model, state):
+        """The loading of a restart file, its platen ramp (if one is still on) added to
+        ``model``."""
         gauge = LateralGauge(state["gauge_gid"], state["gauge_rho0"],
                              (state["gauge_centre_x"], state["gauge_centre_y"]),
                              state["gauge_radius"])
-        return cls(state["height0"], state["area0"], gauge)
+        return cls(state["height0"], state["area0"], gauge, restore_ramp(model, state))
 
 
 def comparable_responses(curves, responses):
@@ -182,7 +186,7 @@ def run_ucs(specimen: Specimen, params: dict, progress: Callable[[str], None] | 
         state = None
     else:
         model, state = resume.model, resume.progress
-        loading = UcsLoading.restore(resume.loading_state)
+        loading = UcsLoading.restore(model, resume.loading_state)
     checkpoint = (Checkpoint(restart, params["test.restart_every"], specimen, params)
                   if restart is not None else None)
     rows = run_loading(model, loading, params, progress, observer, checkpoint, state)
