@@ -4,6 +4,7 @@ usage: python mpi_case.py CASE SPECIMEN OUT.npz [PXxPYxPZ]
 CASE ucs  : the virtual UCS test of the specimen with fast loading
 CASE ucs_flat_joint : the UCS case with flat joints on half the bonded pairs (a fifth of
             them slit) and parallel bonds on the rest
+CASE ucs_ramped : the UCS case with its platens ramped up from rest over 20 transits
 CASE spin : the bonded specimen spun about x fast enough to fling bonds apart, so that
             particles cross the z-slab boundaries many times and bonds spanning a
             boundary break
@@ -26,6 +27,7 @@ FAST = [("test.progress_every", 0), ("test.strain_per_step", 4e-7), ("test.sampl
 FLAT_JOINT = [("bond.model", "flat_joint"), ("bond.fj_fraction", 0.5),
               ("bond.fj_slit_fraction", 0.2), ("bond.fj_tensile_strength", 3e7),
               ("bond.fj_radial_elements", 2)]
+RAMPED = [("test.ramp_transits", 20.0)]
 
 
 def main():
@@ -36,8 +38,9 @@ def main():
     specimen = load_specimen(specimen_path)
     # the spin case is undamped: local damping would stop the rotation
     p = params.resolve(FAST + ([("material.damping", 0.0)] if case == "spin" else [])
-                       + (FLAT_JOINT if case == "ucs_flat_joint" else []))
-    if case in ("ucs", "ucs_flat_joint"):
+                       + (FLAT_JOINT if case == "ucs_flat_joint" else [])
+                       + (RAMPED if case == "ucs_ramped" else []))
+    if case in ("ucs", "ucs_flat_joint", "ucs_ramped"):
         result = run_ucs(specimen, p, domain=domain)
         model = result.model
         data = {f"curve_{k}": v for k, v in result.curves.items()}
