@@ -62,15 +62,16 @@ OPTIONAL_TARGETS = ("poisson", "bts", "sigma1", "ci_ratio")
 #: the CI size's settings, config/ci.yaml's (a --configfile given on the command line
 #: replaces the profile's config/ci.yaml, so the rock's file carries them itself)
 CI_SETTINGS = textwrap.dedent("""\
-    # CI size (config/ci.yaml): ~540 particles, twice the default loading rate, 3 centre
-    # runs, at most 3 validation seeds and 1 per extreme; checks that the campaign runs,
-    # not the physics.
+    # CI size (config/ci.yaml): ~540 particles, twice the default loading rate, platens
+    # ramped up over 3 transits, 3 centre runs, at most 3 validation seeds and 1 per
+    # extreme; checks that the campaign runs, not the physics.
     specimen:
       resolution: 7.0
     test:
       strain_per_transit: 1.32e-4
       relax_steps: 1000
       sample_every: 10
+      ramp_transits: 3.0
     design:
       center_points: 3
     validation:
