@@ -51,7 +51,10 @@ factors:
 # which showed the curve features missing (sample_every above); seed 2 the blind run
 # after that (docs/gap.md).
 signatures:
-  tests: ucs,bts
+  # the 10 MPa triaxial test too, as the default campaign's: confined features for the
+  # attribution and the held-out shrink (a triaxial run at this size costs about 1.6
+  # UCS runs; benchmark seed 13 is the first with it, docs/gap.md)
+  tests: ucs,bts,triaxial:1.0e+7
   # the resolution artefact coarsens the specimen to resolution / (1 + eta); at 7 the
   # smallest allowed resolution, 6, is eta = 1/6
   levels:
