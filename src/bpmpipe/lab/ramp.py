@@ -1,17 +1,17 @@
 """The platens brought up to their loading speed from rest (``test.ramp_transits``).
 
-A platen that starts at full speed sends an impact wave into the specimen: the first
-samples of a virtual test carry a stress of the order of the P-wave modulus times the
-strain per transit, about 3 % of the peak on 2e-5 of strain, five times the elastic
-slope (docs/lab-data.md).  A machine record of such a curve has a kink that a real
-specimen does not have, and the importer's change-point fit puts the seating point 2.7
-rows early on it.  Ramping the platens' speed from rest over a few P-wave transits
-removes the impact: the stress wave's front then rises over several transits, so it has
-reflected many times before it is large, and the specimen is loaded quasi-statically
-from its first sample (PFC users do the same with a velocity ramp on the platens).
+A platen that starts at full speed sends an impact wave into the specimen: the stress
+behind the front of an elastic bar struck at speed v is rho c_p v (Kolsky 1963, *Stress
+Waves in Solids*, ch. 3), of the order of the P-wave modulus times the strain per
+transit.  The first samples of a virtual test carry it: about 3 % of the peak on 2e-5
+of strain, five times the elastic slope (docs/lab-data.md).  A machine record of such a
+curve has a kink that a real specimen does not have, and the importer's change-point
+fit seats it 2.6 rows early.  Ramping the platens' speed from rest over a few P-wave
+transits removes the impact: the wave's front then rises over several transits, so it
+has reflected many times before it is large, and the specimen is loaded quasi-
+statically from its first sample.
 
-The speed follows a half cosine (Cundall & Strack 1979 load the walls smoothly for the
-same reason),
+The speed follows a half cosine,
 
     v(t) = v_load * (1 - cos(pi * t / T)) / 2  for 0 <= t < T,   v_load after,
 
