@@ -2,7 +2,7 @@
 
 A platen that starts at full speed sends an impact wave into the specimen: the stress
 behind the front of an elastic bar struck at speed v is rho c_p v (Kolsky 1963, *Stress
-Waves in Solids*, ch. 3), of the order of the P-wave modulus times the strain per
+Waves in Solids*), of the order of the P-wave modulus times the strain per
 transit.  The first samples of a virtual test carry it: about 3 % of the peak on 2e-5
 of strain, five times the elastic slope (docs/lab-data.md).  A machine record of such a
 curve has a kink that a real specimen does not have, and the importer's change-point
