@@ -14,7 +14,8 @@ covariance again (:meth:`bpmpipe.gap.residual.Residual.simulate`), seeded.
 2. *Goodness of fit* of the best single effect e1: its remaining chi-square against
    its bootstrap under the fitted e1.
 3. *A second effect*, always (nested test): the largest drop in deviance from e1 to a
-   pair {e1, e2} (the sum of their signatures) against the same drop over the
+   pair {e1, e2} (the sum of their signatures, plus their interaction where a ``+``
+   signature measured it: :mod:`bpmpipe.gap.fit`) against the same drop over the
    bootstrap under the fitted e1.  Significant at alpha: the best pair is the verdict
    when its own fit is not rejected, ``unexplained`` otherwise.  Not significant and
    e1's fit rejected: ``unexplained``, a significant gap that no effect or pair of the
@@ -83,20 +84,21 @@ def _min_p(*statistics):
 
 
 def _signatures(residual, signatures):
-    """The physical signatures over the features they share with the residual, and
-    what was left out (numerical artefacts, missing features)."""
+    """The physical signatures over the features they share with the residual, the
+    measured interactions of pairs of them (``+`` signatures, by the pair's sorted
+    names) and what was left out (numerical artefacts, missing features, interactions
+    that cannot be used)."""
     cannot = []
     names = [s.effect for s in signatures]
     if len(set(names)) != len(names):
         raise InputError("signatures", names, "one signature per effect")
-    physical = []
+    physical, joint = [], []
     for sig in signatures:
         if sig.kind != PHYSICAL:
             cannot.append({"what": sig.effect, "reason": "a numerical artefact: part of "
                            "the model-form term, never offered as an explanation"})
         elif "+" in sig.effect:
-            cannot.append({"what": sig.effect, "reason": "a measured pair signature: pairs "
-                           "are fitted as the sum of their singles' signatures"})
+            joint.append(sig)
         else:
             physical.append(sig)
     if not physical:
@@ -110,7 +112,23 @@ def _signatures(residual, signatures):
     if not shared:
         raise InputError("signatures", names, "must share features with the residual "
                          f"({', '.join(residual.names)})")
-    return shared, physical, cannot
+    singles = {s.effect for s in physical}
+    interactions = {}
+    for sig in joint:
+        pair = tuple(sorted(sig.effect.split("+")))
+        lacking = [n for n in shared if not sig.determines(n)]
+        if len(pair) != 2 or not set(pair) <= singles:
+            why = "its effects are not two physical effects of the library"
+        elif len(sig.levels) != 1:
+            why = f"measured at {len(sig.levels)} level products, one expected"
+        elif lacking:
+            why = "it does not determine " + ", ".join(lacking)
+        else:
+            interactions[pair] = sig
+            continue
+        cannot.append({"what": sig.effect, "reason": "measured interaction not used ("
+                       + why + "): the pair is fitted as the sum of its singles"})
+    return shared, physical, cannot, interactions
 
 
 def _standardized(residual, signatures):
@@ -208,7 +226,7 @@ def gap_power(residual, signatures, means, seed=0, draws=BOOTSTRAP_DRAWS, trials
     -------
     ndarray (M,)
     """
-    names, physical, _ = _signatures(residual, signatures)
+    names, physical, _, _ = _signatures(residual, signatures)
     selected = residual.select(names)
     if not np.all(selected.sd > 0):
         raise InputError("residual", [n for n, sd in zip(names, selected.sd, strict=True)
@@ -330,8 +348,11 @@ def attribute(residual, signatures, seed=0, draws=BOOTSTRAP_DRAWS, alpha=ALPHA):
         raise InputError("residual", [n for n, sd in zip(residual.names, residual.sd,
                                                           strict=True) if not sd > 0],
                          "every feature needs an uncertainty > 0 (lab, seeds or model form)")
-    names, physical, cannot = _signatures(residual, signatures)
-    residual, sigs = _standardized(residual.select(names), [s.select(names) for s in physical])
+    names, physical, cannot, measured = _signatures(residual, signatures)
+    residual, scaled = _standardized(residual.select(names), [
+        s.select(names) for s in [*physical, *measured.values()]])
+    sigs = scaled[:len(physical)]
+    interactions = dict(zip(measured, scaled[len(physical):], strict=True))
     effects = [s.effect for s in sigs]
     rng = np.random.default_rng(seed)
     r, cov = residual.value, residual.covariance
@@ -377,8 +398,8 @@ def attribute(residual, signatures, seed=0, draws=BOOTSTRAP_DRAWS, alpha=ALPHA):
         row["lead_p"] = lead.get(k)
     _note_bounds(ranking, cannot)
 
-    status, why = _pairs(result, residual, sigs, crit, best, under_best, refit_best, rng,
-                         draws, alpha)
+    status, why = _pairs(result, residual, sigs, interactions, crit, best, under_best,
+                         refit_best, rng, draws, alpha)
     if status == "pair":
         return result
     if status == "misfit":
@@ -427,7 +448,8 @@ def _note_bounds(ranking, cannot):
                            "extrapolated, a larger level needs measuring"})
 
 
-def _pairs(result, residual, sigs, crit, best, under, refit, rng, draws, alpha):
+def _pairs(result, residual, sigs, interactions, crit, best, under, refit, rng, draws,
+           alpha):
     """Step 3, the nested test of a second effect: does any pair that contains the best
     single e1 explain the residual significantly better than e1 alone?
 
@@ -437,7 +459,9 @@ def _pairs(result, residual, sigs, crit, best, under, refit, rng, draws, alpha):
     refitted by e1 and by every pair containing it, as the observed one is.  The
     second level sits on its boundary eta2 = 0 under the null, so chi-square tables do
     not hold (Self & Liang 1987); the bootstrap does.  A significant pair must also fit
-    (its remaining chi-square against the bootstrap under the fitted pair).
+    (its remaining chi-square against the bootstrap under the fitted pair).  A pair's
+    signature includes the interaction of ``interactions`` (by sorted names) where it
+    was measured.
 
     Returns
     -------
@@ -453,34 +477,41 @@ def _pairs(result, residual, sigs, crit, best, under, refit, rng, draws, alpha):
         return "no gain", "there is no pair to try (one effect in the library)"
     dev_0 = null_deviances(r[None], cov[None])[1][0]
     pairs = [tuple(sorted((best, k))) for k in partners]
-    pair_fits = [fit_pair(r, cov, sigs[a], sigs[b], interval=False) for a, b in pairs]
+    joint = [interactions.get(tuple(sorted((sigs[a].effect, sigs[b].effect))))
+             for a, b in pairs]
+    pair_fits = [fit_pair(r, cov, sigs[a], sigs[b], interval=False, interaction=j)
+                 for (a, b), j in zip(pairs, joint, strict=True)]
     pair_crit = np.array([dev_0 - f.deviance for f in pair_fits])
     top = int(np.argmax(pair_crit))
     gain = pair_crit[top] - crit[best]
-    null_gain = refit.deviance - np.min([fit_pairs(*under, sigs[a], sigs[b]).deviance
-                                         for a, b in pairs], axis=0)
+    null_gain = refit.deviance - np.min([fit_pairs(*under, sigs[a], sigs[b], j).deviance
+                                         for (a, b), j in zip(pairs, joint, strict=True)],
+                                        axis=0)
     p_gain = _p(gain, null_gain)
     a, b = pairs[top]
     name = f"{sigs[a].effect}+{sigs[b].effect}"
     ranked = np.argsort(-pair_crit, kind="stable")
     result.pairs = [{"effect": f"{sigs[pairs[k][0]].effect}+{sigs[pairs[k][1]].effect}",
                      "criterion": float(pair_crit[k]), "eta": list(pair_fits[k].eta),
-                     "chi2": pair_fits[k].chi2} for k in ranked]
+                     "chi2": pair_fits[k].chi2, "interaction": _interaction_record(joint[k])}
+                    for k in ranked]
     result.pairs[0].update({"improvement": float(gain), "improvement_p": p_gain})
     if p_gain >= alpha:
         return "no gain", (f"no pair containing it improves on it significantly (best "
                            f"{name}, improvement p = {p_gain:.3f})")
     under = _draws(rng, residual, draws, pair_fits[top])
-    refit = fit_pairs(*under, sigs[a], sigs[b])
+    refit = fit_pairs(*under, sigs[a], sigs[b], joint[top])
     p_gof = _p(pair_fits[top].chi2, refit.chi2)
-    excess = excess_pairs(under[0], refit, sigs[a], sigs[b], pair_fits[top].eta)
+    excess = excess_pairs(under[0], refit, sigs[a], sigs[b], pair_fits[top].eta, joint[top])
     cutoffs = tuple(float(q) for q in np.quantile(excess, INTERVAL_LEVEL, axis=0))
     fit = replace(pair_fits[top], interval=interval_pair(r, pair_fits[top], sigs[a],
-                                                         sigs[b], cutoffs))
+                                                         sigs[b], cutoffs, joint[top]))
     result.pairs[0].update({"interval": [list(i) for i in fit.interval],
                             "goodness_of_fit_p": p_gof, "profile_cutoff": list(cutoffs)})
-    result.cannot_conclude.append({"what": "pairs", "reason": "fitted as the sum of the "
-                                   "singles' signatures (additivity assumed, not measured)"})
+    if joint[top] is None:
+        result.cannot_conclude.append({"what": "pairs", "reason": f"{name} fitted as the "
+                                       "sum of the singles' signatures (additivity assumed: "
+                                       "its interaction was not measured)"})
     if p_gof < alpha:
         return "misfit", (f"the best pair, {name}, improves on the best single, "
                           f"{sigs[best].effect} (improvement p = {p_gain:.3f}), but does "
@@ -494,6 +525,14 @@ def _pairs(result, residual, sigs, crit, best, under, refit, rng, draws, alpha):
                         f"second effect adds significant explanation to {sigs[best].effect} "
                         f"alone (improvement p = {p_gain:.3f})")
     return "pair", ""
+
+
+def _interaction_record(signature):
+    """How a pair's interaction entered its fit: the measured level pair, or None."""
+    if signature is None:
+        return None
+    return {"levels": signature.attrs.get("interaction_levels"),
+            "seeds": signature.seeds}
 
 
 def _unexplained(result, why):

@@ -148,7 +148,9 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, runs=None,
     diagnostic = [n for n in names if n not in targeted]
     index = [names.index(n) for n in diagnostic]
     artefacts = [s for s in signatures if s.kind == NUMERICAL]
-    physical = [s for s in signatures if s.kind != NUMERICAL]
+    # a measured pair's interaction enters the pair fits, not the singles' features
+    interactions = [s for s in signatures if s.kind != NUMERICAL and "+" in s.effect]
+    physical = [s for s in signatures if s.kind != NUMERICAL and "+" not in s.effect]
     family, family_record = family_spread(model, store, tests, fresh, base, diagnostic,
                                           index)
     before = discrepancy(lab, diagnostic, base.values[:, index], artefacts, family=family)
@@ -183,7 +185,7 @@ def diagnose(lab_path, model, signatures, out, *, seeds=5, seed=0, runs=None,
                     "any verdict naming one effect among them is weak; curves (toe, "
                     "tangent profile, thresholds) or another test type would separate "
                     "them"})
-            attribution = attribute(residual, usable, seed=seed)
+            attribution = attribute(residual, usable + interactions, seed=seed)
             attributed = list(residual.names)
             found = attribution.to_json()
             result["cannot_conclude"] += found.pop("cannot_conclude")

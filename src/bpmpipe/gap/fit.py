@@ -19,9 +19,23 @@ statistic.  The 90 % interval is the profile-likelihood set
 {eta : chi2(eta) - chi2(eta_hat) <= chi2_1(0.90)} at the fitted W, cut at 0 and the
 largest measured level (Wilks 1938).  With a covariance estimated from few seeds that
 cut-off is too small; :mod:`bpmpipe.gap.attribute` replaces it by a bootstrap-calibrated
-one (the ``cutoff`` arguments here).  A pair's levels are fitted by coordinate
-descent (each step an exact 1-D fit), its intervals profile the other level out on a
-grid.
+one (the ``cutoff`` arguments here).
+
+A pair's signature is the sum of its singles' plus, when it was measured, their
+interaction, bilinear in the two levels (the lowest-order term that vanishes when
+either effect is absent: the A x B term of a two-factor response surface, Box & Draper
+2007):
+
+    s(eta1, eta2) = s1(eta1) + s2(eta2) + eta1 eta2 c,   C_s = C1 + C2 + (eta1 eta2)^2 C_c,
+
+with c the measured interaction (joint change minus the singles' changes, on paired
+seeds) at one level pair (a, b) divided by a b, so that the model passes through the
+measured joint change there (:func:`bpmpipe.effects.measure.measure_interaction`).  The
+interaction's error is taken as independent of the singles' (it shares their seeds, so
+this is an approximation).  With one level fixed, s is still piecewise linear in the
+other (the interaction adds eta2 c to each node's slope), so the levels are fitted by
+coordinate descent, each step an exact 1-D fit; the intervals profile the other level
+out on a grid.
 
 Every fit runs on a batch of residuals at once (B, F), as the bootstraps need; the
 one-residual functions wrap the batch ones.  The interpolation is that of
@@ -113,24 +127,60 @@ class _Nodes:
             + (t**2)[:, None, None] * self.cov[upper]
         return mean, cov
 
-    def segments(self, target, weight):
-        """(a, b, c) (B, K) of chi2 = a t^2 - 2 b t + c on each segment, t in [0, 1]."""
-        d = target[:, None, :] - self.change[None, :-1, :]
-        v = np.diff(self.change, axis=0)
-        wv = np.einsum("bfg,kg->bkf", weight, v)
+    def segments(self, target, weight, slope=None):
+        """(a, b, c) (B, K) of chi2 = a t^2 - 2 b t + c on each segment, t in [0, 1];
+        with ``slope`` (B, F) the change at each node is ``change + level * slope`` (a
+        pair's interaction with the other level fixed)."""
+        if slope is None:
+            d = target[:, None, :] - self.change[None, :-1, :]
+            v = np.diff(self.change, axis=0)
+            wv = np.einsum("bfg,kg->bkf", weight, v)
+            wd = np.einsum("bfg,bkg->bkf", weight, d)
+            return (np.einsum("bkf,kf->bk", wv, v), np.einsum("bkf,bkf->bk", wv, d),
+                    np.einsum("bkf,bkf->bk", wd, d))
+        d = (target[:, None, :] - self.change[None, :-1, :]
+             - self.levels[None, :-1, None] * slope[:, None, :])
+        v = (np.diff(self.change, axis=0)[None]
+             + np.diff(self.levels)[None, :, None] * slope[:, None, :])
+        wv = np.einsum("bfg,bkg->bkf", weight, v)
         wd = np.einsum("bfg,bkg->bkf", weight, d)
-        return (np.einsum("bkf,kf->bk", wv, v), np.einsum("bkf,bkf->bk", wv, d),
+        return (np.einsum("bkf,bkf->bk", wv, v), np.einsum("bkf,bkf->bk", wv, d),
                 np.einsum("bkf,bkf->bk", wd, d))
 
-    def solve(self, target, weight):
-        """The levels (B,) minimizing chi2 with ``weight`` fixed, and the minima."""
-        a, b, c = self.segments(target, weight)
+    def solve(self, target, weight, slope=None):
+        """The levels (B,) minimizing chi2 with ``weight`` fixed, and the minima
+        (``slope``: see :meth:`segments`)."""
+        a, b, c = self.segments(target, weight, slope)
         t = np.clip(np.divide(b, a, out=np.zeros_like(b), where=a > 0), 0.0, 1.0)
         value = a * t**2 - 2.0 * b * t + c
         k = np.argmin(value, axis=1)
         rows = np.arange(len(k))
         eta = self.levels[k] + t[rows, k] * (self.levels[k + 1] - self.levels[k])
         return eta, value[rows, k]
+
+
+class _Interaction:
+    """A pair's measured interaction eta1 eta2 c with covariance (eta1 eta2)^2 C_c (module
+    docstring), or none (``signature`` None): the pair's signatures add."""
+
+    def __init__(self, signature):
+        self.measured = signature is not None
+        if self.measured:
+            self.slope = signature.change[0] / signature.levels[0]
+            self.cov = signature.change_cov[0] / signature.levels[0] ** 2
+
+    def slope_at(self, other):
+        """The slope (B, F) the interaction adds to one level's nodes with the other
+        level at ``other`` (B,); None without an interaction."""
+        return other[:, None] * self.slope if self.measured else None
+
+    def at(self, eta):
+        """Mean (B, F) and covariance (B, F, F) at the level pairs ``eta`` (B, 2); zeros
+        without an interaction."""
+        if not self.measured:
+            return 0.0, 0.0
+        product = eta[:, 0] * eta[:, 1]
+        return product[:, None] * self.slope, (product**2)[:, None, None] * self.cov
 
 
 def _deviance(residual, total):
@@ -217,9 +267,11 @@ def excess_many(residuals, fits, signature, eta):
     return np.einsum("bf,bfg,bg->b", d, fits.weight, d) - fits.chi2
 
 
-def fit_pairs(residuals, covariances, first, second):
-    """Fit the sum of two signatures (additive effects) to a batch of residuals."""
+def fit_pairs(residuals, covariances, first, second, interaction=None):
+    """Fit a pair's signature (module docstring: the sum of the singles' plus the
+    measured ``interaction``, a ``+`` signature, when given) to a batch of residuals."""
     nodes = (_Nodes(first), _Nodes(second))
+    joint = _Interaction(interaction)
     scale = np.array([first.max_level, second.max_level])
     weight = np.linalg.inv(covariances)
     eta = np.zeros((len(residuals), 2))
@@ -227,46 +279,53 @@ def fit_pairs(residuals, covariances, first, second):
         new = eta.copy()
         for _ in range(PAIR_SWEEPS):
             before = new.copy()
-            new[:, 0] = nodes[0].solve(residuals - nodes[1].at(new[:, 1])[0], weight)[0]
-            new[:, 1] = nodes[1].solve(residuals - nodes[0].at(new[:, 0])[0], weight)[0]
+            new[:, 0] = nodes[0].solve(residuals - nodes[1].at(new[:, 1])[0], weight,
+                                       joint.slope_at(new[:, 1]))[0]
+            new[:, 1] = nodes[1].solve(residuals - nodes[0].at(new[:, 0])[0], weight,
+                                       joint.slope_at(new[:, 0]))[0]
             if np.max(np.abs(new - before) / scale) <= FIT_TOLERANCE:
                 break
         (ma, ca), (mb, cb) = nodes[0].at(new[:, 0]), nodes[1].at(new[:, 1])
+        mj, cj = joint.at(new)
         done = np.max(np.abs(new - eta) / scale) <= FIT_TOLERANCE
         eta = new
         if done:
             break
-        weight = np.linalg.inv(covariances + ca + cb)
-    mean, noise = ma + mb, ca + cb
+        weight = np.linalg.inv(covariances + ca + cb + cj)
+    mean, noise = ma + mb + mj, ca + cb + cj
     chi2, logdet, weight = _deviance(residuals - mean, covariances + noise)
     return Fits(eta, chi2, chi2 + logdet, mean, noise, weight)
 
 
-def _profile(residuals, weights, fixed, free, eta):
-    """min over the free level of chi2_W, the fixed one at ``eta`` (one per row)."""
-    return free.solve(residuals - fixed.at(eta)[0], weights)[1]
+def _profile(residuals, weights, fixed, free, eta, joint):
+    """min over the free level of chi2_W, the fixed one at ``eta`` (one per row), with
+    the pair's interaction ``joint``."""
+    return free.solve(residuals - fixed.at(eta)[0], weights, joint.slope_at(eta))[1]
 
 
 def fit_pair(residual, covariance, first, second, interval=True,
-             cutoffs=(PROFILE_CUTOFF, PROFILE_CUTOFF)):
+             cutoffs=(PROFILE_CUTOFF, PROFILE_CUTOFF), interaction=None):
     """Fit a pair to one residual, with each level's profile interval (the other level
     profiled out) on a grid of :data:`PAIR_PROFILE_POINTS` levels, widened by one grid
     step each side."""
-    fit = fit_pairs(residual[None], covariance[None], first, second).one(
+    fit = fit_pairs(residual[None], covariance[None], first, second, interaction).one(
         ((np.nan, np.nan), (np.nan, np.nan)))
     if interval:
-        fit = replace(fit, interval=interval_pair(residual, fit, first, second, cutoffs))
+        fit = replace(fit, interval=interval_pair(residual, fit, first, second, cutoffs,
+                                                  interaction))
     return fit
 
 
-def interval_pair(residual, fit, first, second, cutoffs=(PROFILE_CUTOFF, PROFILE_CUTOFF)):
+def interval_pair(residual, fit, first, second, cutoffs=(PROFILE_CUTOFF, PROFILE_CUTOFF),
+                  interaction=None):
     """Each level's profile interval of a pair fit (see :func:`fit_pair`)."""
+    joint = _Interaction(interaction)
     out = []
     for fixed, free, cutoff in ((first, second, cutoffs[0]), (second, first, cutoffs[1])):
         grid = np.linspace(0.0, fixed.max_level, PAIR_PROFILE_POINTS)
         values = _profile(np.repeat(residual[None], len(grid), axis=0),
                           np.repeat(fit.weight[None], len(grid), axis=0),
-                          _Nodes(fixed), _Nodes(free), grid)
+                          _Nodes(fixed), _Nodes(free), grid, joint)
         inside = grid[values <= fit.chi2 + cutoff]
         step = grid[1] - grid[0]
         if len(inside) == 0:
@@ -277,10 +336,11 @@ def interval_pair(residual, fit, first, second, cutoffs=(PROFILE_CUTOFF, PROFILE
     return tuple(out)
 
 
-def excess_pairs(residuals, fits, first, second, eta):
+def excess_pairs(residuals, fits, first, second, eta, interaction=None):
     """Each level's profile statistic at the pair ``eta`` over a batch of fits (B, 2)."""
     a, b = _Nodes(first), _Nodes(second)
+    joint = _Interaction(interaction)
     n = len(residuals)
     return np.column_stack([
-        _profile(residuals, fits.weight, a, b, np.full(n, eta[0])) - fits.chi2,
-        _profile(residuals, fits.weight, b, a, np.full(n, eta[1])) - fits.chi2])
+        _profile(residuals, fits.weight, a, b, np.full(n, eta[0]), joint) - fits.chi2,
+        _profile(residuals, fits.weight, b, a, np.full(n, eta[1]), joint) - fits.chi2])
