@@ -153,3 +153,54 @@ def test_effect_show_wide_puts_every_level_in_one_table(tmp_path, capsys):
     cells = lines[2].split(" | ")
     assert cells[0] == "| ucs:peak_pa (MPa)" and cells[2].startswith("**+5")  # +50 MPa
     assert not cells[3].startswith("**")  # level 2 equals the base up to noise
+
+
+@pytest.fixture
+def null_pair(monkeypatch):
+    """Two physical effects that change nothing: every run of theirs is a base run, so
+    the interaction v_AB - v_A - v_B + v_0 is exactly zero only if its signs are right."""
+    from bpmpipe.effects import registry
+
+    for name in ("null_a", "null_b"):
+        monkeypatch.setitem(registry.EFFECTS, name, registry.Effect(
+            name, registry.PHYSICAL, "nothing (1)", 1.0, "test", lambda params, eta: {}))
+
+
+def test_an_interaction_from_the_command_line(tiny_campaign, tmp_path, capsys, null_pair):
+    import numpy as np
+
+    out = tmp_path / "signatures" / "null_a+null_b.nc"
+    argv = ["effect", "interaction", "--effects", "null_b,null_a", "--levels", "0.5,0.25",
+            "--seeds", "2", "--campaign", str(tiny_campaign), "--out", str(out), "--json"]
+    assert main(argv) == 0
+    summary = json.loads(capsys.readouterr().out)
+    # the base runs; every other run is one of them, read from the cache
+    assert summary["simulated"] == 2 and summary["levels"] == [0.25, 0.5]
+    signature = read_signature(out)
+    assert signature.effect == "null_a+null_b" and signature.kind == "physical"
+    assert signature.levels.tolist() == [0.125]
+    assert signature.attrs["interaction_levels"] == [0.25, 0.5]
+    determined = np.isfinite(signature.change)
+    assert determined[0, signature.features.index("ucs:peak_pa")]
+    assert (signature.change[determined] == 0.0).all()
+    # resumes from the cache
+    assert main([*argv, "--quiet"]) == 0
+    assert json.loads(capsys.readouterr().out)["simulated"] == 0
+
+
+@pytest.mark.parametrize("effects, levels, out, parameter", [
+    ("flaws", "0.25", "i.nc", "two effect names"),
+    ("flaws,heterogeneity", "0.25", "i.nc", "one level per effect"),
+    ("flaws,heterogeneity", "0.25,2", "i.nc", "effect.heterogeneity = 2"),
+    ("flaws,resolution", "0.25,0.1", "i.nc", "two physical effects"),
+    ("flaws,heterogeneity", "0.25,0.5", "i.json", "a .nc file name"),
+])
+def test_bad_interaction_input_is_one_line_exit_2_nothing_written(
+        tiny_campaign, tmp_path, capsys, effects, levels, out, parameter):
+    target = tmp_path / "out" / out
+    code = main(["effect", "interaction", "--effects", effects, "--levels", levels,
+                 "--campaign", str(tiny_campaign), "--out", str(target)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert len(err) == 1 and parameter in err[0], err
+    assert not (tmp_path / "out").exists()

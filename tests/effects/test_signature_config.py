@@ -23,13 +23,13 @@ def test_the_defaults_are_every_effect_at_five_seeds_on_ucs():
     del config["signatures"]
     section = validate_config(config, SCHEMA).config["signatures"]
     assert section == {"effects": [], "levels": {}, "tests": "ucs", "seeds": 5,
-                       "first_seed": None}
+                       "first_seed": None, "interactions": []}
 
 
 def test_the_default_campaign_measures_every_effect_on_all_three_tests():
     section = validate_config(_config(), SCHEMA).config["signatures"]
     assert section == {"effects": [], "levels": {}, "tests": "ucs,bts,triaxial:1.0e+7",
-                       "seeds": 5, "first_seed": None}
+                       "seeds": 5, "first_seed": None, "interactions": []}
 
 
 @pytest.mark.parametrize("section, key", [
@@ -38,6 +38,13 @@ def test_the_default_campaign_measures_every_effect_on_all_three_tests():
     ({"tests": "ucs,foo"}, "signatures.tests = 'ucs,foo'"),
     ({"seeds": 1}, "signatures.seeds = 1"),
     ({"levels": {"loading_rate": [0]}}, "signatures.levels.loading_rate.0 = 0: must be > 0"),
+    ({"interactions": ["flaws+resolution"]}, "signatures.interactions: 'flaws+resolution'"),
+    ({"interactions": ["flaws+flaws"]}, "signatures.interactions: 'flaws+flaws'"),
+    ({"effects": ["flaws", "interlocking"], "interactions": ["flaws+heterogeneity"]},
+     "signatures.interactions: 'flaws+heterogeneity'"),
+    ({"interactions": ["flaws+interlocking", "interlocking+flaws"]},
+     "each pair once"),
+    ({"interactions": ["flaws,interlocking"]}, "signatures.interactions.0"),
 ])
 def test_a_bad_signatures_section_names_its_key(section, key):
     with pytest.raises(ConfigError) as error:

@@ -118,6 +118,25 @@ def signature_level_files(effect):
             for level in signature_level_list(effect)]
 
 
+# measured interactions of pairs of effects (rule signature_interaction), each "a+b"
+# with its effects in name order
+SIGNATURE_INTERACTIONS = ["+".join(sorted(pair.split("+")))
+                          for pair in SIGNATURES["interactions"]]
+
+
+def interaction_level_list(effect):
+    """The level of ``effect`` its interactions are measured at: the level of its
+    signature nearest half its largest (as text), so the single runs are shared."""
+    levels = [float(text) for text in signature_level_list(effect)]
+    return repr(min(levels, key=lambda level: abs(level - 0.5 * levels[-1])))
+
+
+def signature_files():
+    """Every file of the library the diagnosis reads: the effects' signatures and the
+    measured interactions."""
+    return [f"{SIGNATURE_DIR}/{name}.nc" for name in SIGNATURE_EFFECTS + SIGNATURE_INTERACTIONS]
+
+
 # ---- the gap diagnosis and its blind benchmark (gap.smk)
 LAB_DATA = CAMPAIGN.config["lab"]
 # fresh packings of the diagnosing model (bpmpipe gap --seeds), the benchmark's too

@@ -12,7 +12,7 @@ rule gap_diagnosis:
     input:
         lab=lab_data,
         optimum=L.optimum,
-        signatures=[f"{SIGNATURE_DIR}/{effect}.nc" for effect in SIGNATURE_EFFECTS],
+        signatures=signature_files(),
         warm=ancient(L.warmup),
     output:
         f"{GAP_DIR}/gap.json",
@@ -41,7 +41,7 @@ rule gap:
 rule gap_benchmark_plan:
     input:
         optimum=L.optimum,
-        signatures=[f"{SIGNATURE_DIR}/{effect}.nc" for effect in SIGNATURE_EFFECTS],
+        signatures=signature_files(),
         warm=ancient(L.warmup),
     output:
         plan=f"{GAP_BENCHMARK_DIR}/plan.json",

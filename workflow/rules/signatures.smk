@@ -7,8 +7,10 @@
 # heaviest effect running alone); then one job per effect gathers its levels from the
 # cached runs.  Each (seed, level, test) run is a file of its own under
 # signatures/runs/, so an interrupted target resumes without redoing a finished run.
-# Not part of `all`: `snakemake signatures`.  The runs are one-rank processes.  The
-# settings (SIGNATURES, the seeds and options) are read in common.smk.
+# The pairs of signatures.interactions get their measured interaction (rule
+# signature_interaction, docs/signatures.md).  Not part of `all`: `snakemake
+# signatures`.  The runs are one-rank processes.  The settings (SIGNATURES, the seeds
+# and options) are read in common.smk.
 
 
 # lint: software is the bpmpipe environment (common.smk)
@@ -89,6 +91,39 @@ rule signature:
         " --campaign {params.campaign} {params.options} --out {output} > {log} 2>&1"
 
 
+# lint: software is the bpmpipe environment (common.smk)
+# A pair's interaction (signatures.interactions): the joint runs at one level of each,
+# against the singles' runs at the same levels (shared with their signatures).
+rule signature_interaction:
+    input:
+        first=lambda wildcards: f"{SIGNATURE_DIR}/levels/{wildcards.first}/eta_"
+        f"{interaction_level_list(wildcards.first)}.nc",
+        second=lambda wildcards: f"{SIGNATURE_DIR}/levels/{wildcards.second}/eta_"
+        f"{interaction_level_list(wildcards.second)}.nc",
+        optimum=L.optimum,
+        config=L.physics,
+        record=L.record,
+        warm=ancient(L.warmup),
+    output:
+        f"{SIGNATURE_DIR}/{{first}}+{{second}}.nc",
+    wildcard_constraints:
+        first="|".join(SIGNATURE_EFFECTS),
+        second="|".join(SIGNATURE_EFFECTS),
+    params:
+        campaign=lambda wildcards, input: str(Path(input.optimum).parent),
+        levels=lambda wildcards: f"{interaction_level_list(wildcards.first)},"
+        f"{interaction_level_list(wildcards.second)}",
+        options=SIGNATURE_OPTIONS,
+    resources:
+        tasks=1,
+    log:
+        L.log("signatures", "{first}+{second}"),
+    shell:
+        "bpmpipe effect interaction --effects {wildcards.first},{wildcards.second}"
+        " --levels {params.levels} --campaign {params.campaign} {params.options}"
+        " --out {output} > {log} 2>&1"
+
+
 rule signatures:
     input:
-        [f"{SIGNATURE_DIR}/{effect}.nc" for effect in SIGNATURE_EFFECTS],
+        signature_files(),

@@ -200,6 +200,14 @@ properties:
       tests: {type: string, minLength: 1, default: ucs}
       seeds: {type: integer, minimum: 2, default: 5}
       first_seed: {type: [integer, "null"], minimum: 0, default: null}
+      interactions:
+        # pairs "a+b" of physical effects whose interaction is measured (one joint run
+        # per seed and test, at the level of each nearest half its largest) and added
+        # to their pair fits; empty: every pair is fitted as the sum of its singles
+        type: array
+        items: {type: string, pattern: "^[a-z_]+\\+[a-z_]+$"}
+        uniqueItems: true
+        default: []
 
   lab:
     # the rock's lab data set (docs/lab-data.md) that `snakemake gap` diagnoses the

@@ -365,8 +365,9 @@ def _semantic_checks(config):
 
 
 def _signature_checks(section):
-    """Problems of the signatures section: unknown effects or tests, levels out of range."""
-    from bpmpipe.effects.registry import EFFECTS
+    """Problems of the signatures section: unknown effects or tests, levels out of range,
+    interactions of pairs that are not two physical effects measured."""
+    from bpmpipe.effects.registry import EFFECTS, PHYSICAL
     from bpmpipe.effects.runs import parse_tests
 
     problems = []
@@ -378,6 +379,18 @@ def _signature_checks(section):
         if name in EFFECTS and max(levels) > EFFECTS[name].max_level:
             problems.append(f"signatures.levels.{name} = {levels!r}: at most "
                             f"{EFFECTS[name].max_level:g} ({EFFECTS[name].meaning})")
+    measured = list(section["effects"]) or list(EFFECTS)
+    for pair in section["interactions"]:
+        names = pair.split("+")
+        wrong = [n for n in names if n not in measured or EFFECTS[n].kind != PHYSICAL]
+        if wrong or names[0] == names[1]:
+            problems.append(f"signatures.interactions: {pair!r}: two different physical "
+                            "effects of signatures.effects; physical: "
+                            + ", ".join(n for n in measured if EFFECTS[n].kind == PHYSICAL))
+    if len({tuple(sorted(p.split("+"))) for p in section["interactions"]}) \
+            < len(section["interactions"]):
+        problems.append(f"signatures.interactions = {section['interactions']!r}: each pair "
+                        "once")
     try:
         parse_tests(section["tests"])
     except InputError as error:

@@ -1,6 +1,7 @@
 """``bpmpipe effect``: the effect library (``list``) and its measured signatures
-(``signature``, ``additivity``, and ``base``, the shared base runs of a campaign's
-signatures).  See docs/signatures.md.
+(``signature``, ``additivity``, ``interaction``, the pair signature the diagnosis adds
+to a pair's singles, and ``base``, the shared base runs of a campaign's signatures).
+See docs/signatures.md.
 
 Every option is checked before any run starts, so bad input (an unknown effect or test,
 a level 0 or outside the effect's range, too few seeds) is one line naming the option
@@ -53,6 +54,18 @@ def register(sub):
                       help="one level per effect")
     _add_run_options(pair, "result to write (.json)")
     pair.set_defaults(func=cmd_additivity)
+
+    joint = commands.add_parser("interaction", help="measure two physical effects' "
+                                "interaction at one level pair: the pair signature the "
+                                "diagnosis adds to the sum of the singles' (netCDF)")
+    joint.add_argument("--effects", required=True, metavar="A,B",
+                       help="two physical effect names")
+    joint.add_argument("--levels", required=True, metavar="a,b",
+                       help="one level per effect (best: levels of the singles' "
+                            "signatures, whose runs are then shared)")
+    _add_run_options(joint, "signature file to write (.nc; in the signatures folder as "
+                     "A+B.nc, where the diagnosis reads it)")
+    joint.set_defaults(func=cmd_interaction)
 
     show = commands.add_parser("show", help="a signature file as a table: per feature and "
                                "level the change with its 95 %% interval")
@@ -381,6 +394,36 @@ def cmd_base(args):
     write_text_atomic(args.out, json.dumps(plain(summary), indent=1) + "\n")
     if args.json:
         print_json(summary)
+    return 0
+
+
+def cmd_interaction(args):
+    import numpy as np
+
+    from bpmpipe.data.provenance import provenance
+    from bpmpipe.effects.measure import measure_interaction
+    from bpmpipe.effects.runs import parse_setting
+    from bpmpipe.effects.signature import write_signature
+
+    setting = parse_setting(args.effects, args.levels)
+    if len(setting) != 2:
+        raise InputError("--effects", args.effects, "two effect names, comma-separated")
+    model, seeds, tests, store = _prepare(args, ".nc")
+    record = _record(args, model, seeds, tests)
+    signature = measure_interaction(model, store, setting, seeds, tests, attrs=record)
+    write_signature(signature, args.out, {**provenance(model.params, seed=seeds[0]),
+                                          "seed_list": ",".join(map(str, seeds)), **record})
+    if not args.quiet:
+        say(f"interaction {signature.effect} at {args.levels}: {len(store.simulated)} runs "
+            f"simulated, the rest read from {store.root}; wrote {args.out}")
+    if args.json:
+        se = np.sqrt(np.diagonal(signature.change_cov[0]))
+        print_json({"out": str(args.out), "effect": signature.effect,
+                    "levels": signature.attrs["interaction_levels"], "seeds": seeds,
+                    "simulated": len(store.simulated),
+                    "interaction": {f: {"change": float(c), "se": float(e)} for f, c, e in
+                                    zip(signature.features, signature.change[0], se,
+                                        strict=True)}})
     return 0
 
 

@@ -6,7 +6,8 @@ the campaign's tolerances on its targets (``validation.tolerance`` of
 ``config/campaign.yaml``) and its specimen files.  :func:`measure_signature` runs the
 base model and each level of an effect on the same paired seeds
 (:func:`bpmpipe.effects.runs.measure_setting`) and estimates the signature from the
-per-seed differences (:func:`bpmpipe.effects.signature.estimate`).
+per-seed differences (:func:`bpmpipe.effects.signature.estimate`);
+:func:`measure_interaction` measures how far two effects' signatures fail to add.
 """
 
 from collections.abc import Callable
@@ -20,7 +21,7 @@ from bpmpipe.campaign.convergence import calibrated_parameters, campaign_seeds
 from bpmpipe.campaign.layout import CampaignLayout
 from bpmpipe.data.yamlio import load_yaml
 from bpmpipe.effects import retune
-from bpmpipe.effects.registry import effect
+from bpmpipe.effects.registry import PHYSICAL, effect
 from bpmpipe.effects.runs import (
     RunStore,
     check_seeds,
@@ -146,3 +147,50 @@ def measure_signature(model, store, name, levels, seeds, tests,
               "tolerance_young": model.tolerances["young"],
               "base_ucs_pa": base.targets["ucs"], "base_young_pa": base.targets["young"]}
     return estimate(name, entry.kind, feature_names(tests), levels, values, seeds, record)
+
+
+def measure_interaction(model, store, setting, seeds, tests, attrs=None):
+    """The measured interaction of two effects at one level pair: a ``+`` signature.
+
+    On paired seeds s the base model, each effect alone and both together are run
+    (each re-tuned to the targets, the singles as a signature's levels are, so their
+    runs are shared with the singles' signatures at those levels); the per-seed
+    interaction is i_s = v_AB - v_A - v_B + v_0 (:mod:`bpmpipe.effects.additivity`).
+
+    Returns
+    -------
+    Signature
+        Effect ``"a+b"``, one level, the product a b of the two levels, whose change is
+        the mean interaction over the seeds and its covariance (the joint change minus
+        the singles' changes; :func:`bpmpipe.gap.fit.fit_pairs` divides it by a b).  Its
+        ``base`` is the singles' additive prediction v_A + v_B - v_0, and ``attrs``
+        records ``interaction_effects``, ``interaction_levels`` and the joint runs'
+        re-tuning (``retune``, as a signature's one level).
+    """
+    if len(setting) != 2:
+        raise InputError("--effects", ",".join(name for name, _ in setting),
+                         "two effect names, comma-separated")
+    (first, a), (second, b) = sorted(setting)
+    kinds = {effect(first).kind, effect(second).kind}
+    if kinds != {PHYSICAL}:
+        raise InputError("--effects", f"{first},{second}", "two physical effects (a "
+                         "numerical artefact's interaction is not fitted)")
+    seeds = check_seeds(seeds)
+    base = measure_base(model, store, seeds, tests)
+    runs = [measure_setting(store, model.params, part, seeds, tests, wanted=base.targets,
+                            tolerances=model.tolerances, probe_seeds=retune.PROBE_SEEDS)
+            for part in (((first, a),), ((second, b),), ((first, a), (second, b)))]
+    additive = runs[0].values + runs[1].values - base.values
+    joint = runs[2]
+    record = {**(attrs or {}), "interaction_effects": [first, second],
+              "interaction_levels": [a, b],
+              "retune": {"strength_factor": [joint.strength_factor],
+                         "modulus_factor": [joint.modulus_factor],
+                         "ucs_error": [joint.target_errors["ucs"]],
+                         "young_error": [joint.target_errors["young"]],
+                         "rounds": [joint.rounds], "probe_seeds": [joint.probe_seeds]},
+              "tolerance_ucs": model.tolerances["ucs"],
+              "tolerance_young": model.tolerances["young"],
+              "base_ucs_pa": base.targets["ucs"], "base_young_pa": base.targets["young"]}
+    return estimate(f"{first}+{second}", PHYSICAL, feature_names(tests), [a * b],
+                    np.stack([additive, joint.values]), seeds, record)
