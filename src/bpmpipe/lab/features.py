@@ -63,12 +63,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bpmpipe.lab.measure import ucs_responses
+from bpmpipe.lab.measure import WINDOW, ucs_responses
 from bpmpipe.lab.noise import noise_level
 from bpmpipe.lab.shape import TANGENT_WINDOW, fine_levels, shape_features, tangent_profile
 
 #: sigma_cc: the toe ends where the tangent stiffness reaches this fraction of E
 CLOSURE_STIFFNESS_FRACTION = 0.98
+#: the ISRM line's least-squares slope of stress on strain is kept unless the strain's
+#: noise would attenuate it by more than this fraction (errors in variables: the slope
+#: shrinks by 1 / (1 + var(strain noise) / var(strain over the window)), Fuller 1987,
+#: section 1.1); above it the slope is an instrumental-variable one.  A simulated curve
+#: (no strain noise) keeps the
+#: virtual test's own value; a 1 Hz machine record with an LVDT noise of 3e-5 of the
+#: height is attenuated by about 3 % on a CI specimen's 40-60 % window, 5e-6 by 0.08 %
+#: (:func:`isrm_young`)
+YOUNG_ATTENUATION = 1e-3
 #: sigma_cc: full width of its tangent window (fraction of the peak stress): the 98 %
 #: criterion needs a local tangent, so narrower than the shape window; at 400 noise-free
 #: samples it still holds 8 (the piecewise tests of tests/lab/test_features.py)
@@ -142,6 +151,38 @@ def initial_tangent(strain, stress, peak):
         return NAN
     _, slope, _ = np.polyfit(strain[:count] - strain[0], stress[:count], 2)
     return float(slope)
+
+
+def isrm_young(strain, stress, least_squares):
+    """The ISRM tangent modulus over 40-60 % of the peak of a pre-peak curve, free of the
+    strain noise's attenuation (:data:`YOUNG_ATTENUATION`).
+
+    ``least_squares`` (the virtual test's slope of stress on strain) when the
+    attenuation is below it; else the instrumental-variable slope with the sample index
+    k as the instrument, cov(k, stress) / cov(k, strain) over the window (Wald 1940;
+    Fuller 1987, section 1.4): the noise of both channels is independent of when a
+    sample was taken, so neither biases it, even where they are correlated, as in a
+    machine record whose strain is corrected for the compliance with the noisy load
+    (which a Deming fit, assuming independent noises, overcorrected by 2-6 % on UCS
+    records).  Returns (modulus, True when the instrumental one).
+    """
+    peak = float(stress.max())
+    window = (stress >= WINDOW[0] * peak) & (stress <= WINDOW[1] * peak)
+    spread = float(np.var(strain[window]))
+    if spread <= 0.0 or noise_level(strain) ** 2 <= YOUNG_ATTENUATION * spread:
+        return least_squares, False
+    # every sample from the first to reach 40 % to the last below 60 %: choosing
+    # samples one by one by their noisy stress would bias the slope (the noise of those
+    # kept near either end of the window is not independent of their index)
+    first = int(np.argmax(stress >= WINDOW[0] * peak))
+    last = int(np.flatnonzero(stress <= WINDOW[1] * peak)[-1])
+    rows = slice(first, last + 1)
+    k = np.arange(first, last + 1, dtype=float)
+    k -= k.mean()
+    over_strain = float(k @ (strain[rows] - strain[rows].mean()))
+    if last - first < 2 or not over_strain > 0.0:
+        return least_squares, False
+    return float(k @ (stress[rows] - stress[rows].mean())) / over_strain, True
 
 
 def crack_closure(strain, stress, young, window=CLOSURE_WINDOW):
@@ -362,9 +403,12 @@ def curve_assessment(axial_strain, axial_stress, lateral_strain=None, breaks=Non
         out[name] = Determined(NAN if reason else float(value), method, reason)
 
     isrm_method = "ISRM: line over 40-60 % of the peak (Bieniawski & Bernede 1979)"
+    young, instrumental = isrm_young(eps[pre], sig[pre], isrm["young_pa"])
     put("peak_pa", peak, "largest stress")
     put("strain_at_peak", isrm["strain_at_peak"], "axial strain at the largest stress")
-    put("young_pa", isrm["young_pa"], isrm_method)
+    put("young_pa", young, isrm_method + (", the sample index as instrument for the "
+                                          "strain's noise (Wald 1940)" if instrumental
+                                          else ""))
     put("young_secant_pa", isrm["young_secant_pa"], "secant at 50 % of the peak (ISRM)")
     no_lateral = None if has_lateral else "no lateral strain in the record"
     put("poisson", isrm["poisson"], isrm_method, no_lateral)
@@ -372,8 +416,7 @@ def curve_assessment(axial_strain, axial_stress, lateral_strain=None, breaks=Non
     put("young_initial_pa", e_i, "local quadratic over the first 5 % of the peak "
         "(Savitzky & Golay 1964)", None if e_i == e_i else "fewer than three samples "
         "below 5 % of the peak")
-    sigma_cc, strain_cc, why = crack_closure(eps[pre], sig[pre], isrm["young_pa"],
-                                             closure_window)
+    sigma_cc, strain_cc, why = crack_closure(eps[pre], sig[pre], young, closure_window)
     closure = (f"tangent over {closure_window:.0%} of the peak first reaches 98 % of E "
                "(Eberhardt et al. 1998)")
     put("sigma_cc_pa", sigma_cc, closure, why)
