@@ -28,3 +28,30 @@ def test_a_curve_that_falls_before_its_peak_is_imported(tmp_path):
     assert (tmp_path / "s1.raw.csv").exists()
     imported = np.asarray(specimen.curve.columns["axial_stress"])
     assert imported.max() == pytest.approx(16.4e6, rel=0.05)
+
+
+def test_a_run_too_short_for_a_lab_curve_is_a_specimen_the_lab_lost(monkeypatch):
+    """A Brazilian disc that broke at its first sample (a 2-sample curve: found at the
+    campaign's own resolution on benchmark seed 13, where the lab file it gave stopped
+    its case) is lost like a failed run, and the answer key says which and why."""
+    from types import SimpleNamespace
+
+    from bpmpipe.gap import synth
+    from bpmpipe.lab.labdata import MIN_ROWS
+
+    def disc(samples):
+        t = np.linspace(0.0, 1e-3, samples)
+        return xr.Dataset({"curve_load": ("t", 1e4 * np.sin(np.pi * t / 1e-3 * 0.9)),
+                           "curve_time": ("t", t), "curve_displacement": ("t", 1e-3 * t)})
+
+    runs = {1: disc(40), 2: disc(MIN_ROWS - 1), 3: disc(40)}
+    store = SimpleNamespace(
+        run_path=lambda test, params: params["specimen.seed"],
+        specimen=lambda params: SimpleNamespace(attrs={"diameter": 0.05, "height": 0.025}))
+    monkeypatch.setattr(synth, "read_run", lambda seed: runs[seed])
+    specimens, lost = synth._specimens(store, {}, [1, 2, 3], [VirtualTest("bts")], 5,
+                                       False, None)
+    assert [s.id for s in specimens] == ["bts-01", "bts-03"]
+    assert lost == [{"specimen": "bts-02",
+                     "reason": f"a curve of {MIN_ROWS - 1} samples; a lab curve needs "
+                               f"{MIN_ROWS}"}]

@@ -34,7 +34,7 @@ from bpmpipe.data.runfile import read_run
 from bpmpipe.effects.registry import EFFECTS, PHYSICAL, Effect
 from bpmpipe.effects.runs import RunStore, VirtualTest, measure_setting
 from bpmpipe.errors import InputError
-from bpmpipe.lab.labdata import Curve, LabData, LabSpecimen, write_labdata
+from bpmpipe.lab.labdata import MIN_ROWS, Curve, LabData, LabSpecimen, write_labdata
 from bpmpipe.lab.labimport import import_machine_curve
 from bpmpipe.lab.synthetic import MachineSpec, record_of_curve, write_machine_record
 from bpmpipe.params import SPECS, resolve
@@ -162,19 +162,28 @@ def _bts_specimen(ident, ds, geometry, rng):
 
 
 def _specimens(store, params, seeds, tests, seed, raw, folder):
-    """The lab specimens of the runs at ``params`` on ``seeds`` (a failed run is a
-    specimen the lab lost), with noise drawn from ``seed``; raw records go to ``folder``."""
+    """The lab specimens of the runs at ``params`` on ``seeds``, with noise drawn from
+    ``seed``; raw records go to ``folder``.  A failed run, or one whose curve has fewer
+    samples than a lab curve needs (:data:`~bpmpipe.lab.labdata.MIN_ROWS`: a specimen
+    that broke at the first sample, an invalid test a lab would discard), is a specimen
+    the lab lost; the second list says which and why (for the answer key)."""
     rng = np.random.default_rng([SEED_BASE, seed])
-    specimens = []
+    specimens, lost = [], []
     for test in tests:
         for k, packing in enumerate(seeds, start=1):
             run_params = {**params, "specimen.seed": packing}
             ds = read_run(store.run_path(test, run_params))
+            ident = f"{test.label}-{k:02d}"
             if ds.attrs.get("status", "done") != "done":
-                continue  # a failed run: the lab lost that specimen
+                lost.append({"specimen": ident, "reason": "the run failed"})
+                continue
+            samples = ds["curve_load" if test.kind == "bts" else "curve_axial_stress"].size
+            if samples < MIN_ROWS:
+                lost.append({"specimen": ident, "reason": f"a curve of {samples} "
+                             f"samples; a lab curve needs {MIN_ROWS}"})
+                continue
             attrs = store.specimen(resolve(test.settings().items(),
                                            base=run_params)).attrs
-            ident = f"{test.label}-{k:02d}"
             if test.kind == "bts":
                 geometry = {"diameter": attrs["diameter"], "thickness": attrs["height"]}
                 specimens.append(_bts_specimen(ident, ds, geometry, rng))
@@ -182,7 +191,7 @@ def _specimens(store, params, seeds, tests, seed, raw, folder):
                 geometry = {"diameter": attrs["diameter"], "height": attrs["height"]}
                 specimens.append(_compression_specimen(
                     ident, test, ds, geometry, rng, raw, folder))
-    return specimens
+    return specimens, lost
 
 
 def synth_lab(model, setting, tests, *, replicates, seed, out, key, resolution=None,
@@ -237,7 +246,7 @@ def synth_lab(model, setting, tests, *, replicates, seed, out, key, resolution=N
         if raw else None
     final, replaced, placed = out.parent / "raw", None, False
     try:
-        specimens = _specimens(store, made.params, seeds, tests, seed, raw, staging)
+        specimens, lost = _specimens(store, made.params, seeds, tests, seed, raw, staging)
         if raw:
             if final.exists():
                 replaced = final.rename(staging.with_suffix(".replaced"))
@@ -252,7 +261,7 @@ def synth_lab(model, setting, tests, *, replicates, seed, out, key, resolution=N
         answer = {"mechanisms": [{"name": e.name, "in_library": e.name in EFFECTS, "eta": eta}
                                  for e, eta in entries],
                   "verdict": "+".join(e.name for e, _ in entries) or "none",
-                  "seeds": seeds, "resolution": resolution, "raw": raw,
+                  "seeds": seeds, "resolution": resolution, "raw": raw, "lost": lost,
                   "tests": [t.label for t in tests],
                   "retune": {"strength_factor": made.strength_factor,
                              "modulus_factor": made.modulus_factor,
