@@ -118,10 +118,15 @@ def test_the_command_reads_a_folder_and_prints_every_pair(tmp_path, capsys):
     _signature_file(tmp_path / "flaws.nc", "flaws", [5.0, 5.0, 6.0, 0.0])
     _signature_file(tmp_path / "interlocking.nc", "interlocking", [5.0, 5.0, -6.0, 0.0])
     _signature_file(tmp_path / "platen_friction.nc", "platen_friction", [0.0, 0.0, 0.0, 9.0])
+    # a measured interaction in the folder is a term of its pair's fit, not an effect
+    _signature_file(tmp_path / "flaws+interlocking.nc", "flaws+interlocking",
+                    [1.0, 0.0, 0.0, 0.0])
     code, text, err = _cli(capsys, tmp_path, "--json")
     assert code == 0, err
     out = json.loads(text)
     assert out["replicates"] == 3 and out["detection_norm"] == DETECTION_NORM
+    assert all("flaws+interlocking" not in p["effects"] for p in out["pairs"])
+    assert len(out["pairs"]) == 3
     by = {tuple(p["effects"]): p["told_apart_by"] for p in out["pairs"]}
     assert by[("flaws", "interlocking")] == ["ucs", "bts"]
     assert by[("flaws", "platen_friction")] == ["ucs", "triaxial_10MPa"]

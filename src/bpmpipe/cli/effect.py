@@ -270,6 +270,8 @@ def cmd_separability(args):
     # judged at the largest level each signature holds with its targets, as the
     # diagnosis uses them
     signatures, left_out = on_target_signatures(read_signatures(args.folder))
+    # a measured interaction (a+b) is a term of its pair's fit, not an effect to separate
+    signatures = [s for s in signatures if "+" not in s.effect]
     physical = [s for s in signatures if s.kind == PHYSICAL]
     if len(physical) < 2:
         raise InputError("DIR", args.folder, "a folder holding the signatures of at least "
