@@ -91,9 +91,9 @@ rule signature:
         " --campaign {params.campaign} {params.options} --out {output} > {log} 2>&1"
 
 
-# lint: software is the bpmpipe environment (common.smk)
 # A pair's interaction (signatures.interactions): the joint runs at one level of each,
 # against the singles' runs at the same levels (shared with their signatures).
+# lint: software is the bpmpipe environment (common.smk)
 rule signature_interaction:
     input:
         first=lambda wildcards: f"{SIGNATURE_DIR}/levels/{wildcards.first}/eta_"
