@@ -342,6 +342,16 @@ def _prepare(args, suffix):
     return model, seeds, tests, store
 
 
+def _pair_setting(args):
+    """The two (effect, level) of ``--effects`` and ``--levels``, checked."""
+    from bpmpipe.effects.runs import parse_setting
+
+    setting = parse_setting(args.effects, args.levels)
+    if len(setting) != 2:
+        raise InputError("--effects", args.effects, "two effect names, comma-separated")
+    return setting
+
+
 def _record(args, model, seeds, tests):
     """What every output records besides the versions."""
     return {"campaign": str(model.layout.root), "tests": ",".join(t.label for t in tests),
@@ -404,12 +414,9 @@ def cmd_interaction(args):
 
     from bpmpipe.data.provenance import provenance
     from bpmpipe.effects.measure import measure_interaction
-    from bpmpipe.effects.runs import parse_setting
     from bpmpipe.effects.signature import write_signature
 
-    setting = parse_setting(args.effects, args.levels)
-    if len(setting) != 2:
-        raise InputError("--effects", args.effects, "two effect names, comma-separated")
+    setting = _pair_setting(args)
     model, seeds, tests, store = _prepare(args, ".nc")
     record = _record(args, model, seeds, tests)
     signature = measure_interaction(model, store, setting, seeds, tests, attrs=record)
@@ -436,12 +443,10 @@ def cmd_additivity(args):
     from bpmpipe.effects import retune
     from bpmpipe.effects.additivity import additivity
     from bpmpipe.effects.measure import measure_base
-    from bpmpipe.effects.runs import feature_names, measure_setting, parse_setting
+    from bpmpipe.effects.runs import feature_names, measure_setting
     from bpmpipe.effects.signature import independent_flags
 
-    setting = parse_setting(args.effects, args.levels)
-    if len(setting) != 2:
-        raise InputError("--effects", args.effects, "two effect names, comma-separated")
+    setting = _pair_setting(args)
     model, seeds, tests, store = _prepare(args, ".json")
     base = measure_base(model, store, seeds, tests)
     runs = {}

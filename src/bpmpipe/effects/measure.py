@@ -136,17 +136,23 @@ def measure_signature(model, store, name, levels, seeds, tests,
                                        wanted=base.targets, tolerances=model.tolerances,
                                        probe_seeds=retune.PROBE_SEEDS))
     values = np.stack([base.values] + [r.values for r in results])
-    retuned = {"strength_factor": [r.strength_factor for r in results],
-               "modulus_factor": [r.modulus_factor for r in results],
-               "ucs_error": [r.target_errors["ucs"] for r in results],
-               "young_error": [r.target_errors["young"] for r in results],
-               "rounds": [r.rounds for r in results],
-               "probe_seeds": [r.probe_seeds for r in results]}
-    record = {**(attrs or {}), "retune": retuned,
-              "tolerance_ucs": model.tolerances["ucs"],
-              "tolerance_young": model.tolerances["young"],
-              "base_ucs_pa": base.targets["ucs"], "base_young_pa": base.targets["young"]}
+    record = {**(attrs or {}), **_retune_record(model, base, results)}
     return estimate(name, entry.kind, feature_names(tests), levels, values, seeds, record)
+
+
+def _retune_record(model, base, results):
+    """What a signature file records of its levels' re-tuning (``retune``, per level of
+    ``results``), the campaign's tolerances and the base model's targets, which
+    :func:`bpmpipe.effects.signature.on_target` judges the levels by."""
+    return {"retune": {"strength_factor": [r.strength_factor for r in results],
+                       "modulus_factor": [r.modulus_factor for r in results],
+                       "ucs_error": [r.target_errors["ucs"] for r in results],
+                       "young_error": [r.target_errors["young"] for r in results],
+                       "rounds": [r.rounds for r in results],
+                       "probe_seeds": [r.probe_seeds for r in results]},
+            "tolerance_ucs": model.tolerances["ucs"],
+            "tolerance_young": model.tolerances["young"],
+            "base_ucs_pa": base.targets["ucs"], "base_young_pa": base.targets["young"]}
 
 
 def measure_interaction(model, store, setting, seeds, tests, attrs=None):
@@ -181,16 +187,7 @@ def measure_interaction(model, store, setting, seeds, tests, attrs=None):
                             tolerances=model.tolerances, probe_seeds=retune.PROBE_SEEDS)
             for part in (((first, a),), ((second, b),), ((first, a), (second, b)))]
     additive = runs[0].values + runs[1].values - base.values
-    joint = runs[2]
     record = {**(attrs or {}), "interaction_effects": [first, second],
-              "interaction_levels": [a, b],
-              "retune": {"strength_factor": [joint.strength_factor],
-                         "modulus_factor": [joint.modulus_factor],
-                         "ucs_error": [joint.target_errors["ucs"]],
-                         "young_error": [joint.target_errors["young"]],
-                         "rounds": [joint.rounds], "probe_seeds": [joint.probe_seeds]},
-              "tolerance_ucs": model.tolerances["ucs"],
-              "tolerance_young": model.tolerances["young"],
-              "base_ucs_pa": base.targets["ucs"], "base_young_pa": base.targets["young"]}
+              "interaction_levels": [a, b], **_retune_record(model, base, runs[2:])}
     return estimate(f"{first}+{second}", PHYSICAL, feature_names(tests), [a * b],
-                    np.stack([additive, joint.values]), seeds, record)
+                    np.stack([additive, runs[2].values]), seeds, record)

@@ -72,11 +72,10 @@ CLOSURE_STIFFNESS_FRACTION = 0.98
 #: the ISRM line's least-squares slope of stress on strain is kept unless the strain's
 #: noise would attenuate it by more than this fraction (errors in variables: the slope
 #: shrinks by 1 / (1 + var(strain noise) / var(strain over the window)), Fuller 1987,
-#: section 1.1); above it the slope is an instrumental-variable one.  A simulated curve
-#: (no strain noise) keeps the
-#: virtual test's own value; a 1 Hz machine record with an LVDT noise of 3e-5 of the
-#: height is attenuated by about 3 % on a CI specimen's 40-60 % window, 5e-6 by 0.08 %
-#: (:func:`isrm_young`)
+#: section 1.1); above it the slope is an instrumental-variable one (:func:`isrm_young`).
+#: A simulated curve (no strain noise) keeps the virtual test's own value; a 1 Hz
+#: machine record with an LVDT noise of 3e-5 of the height is attenuated by about 3 % on
+#: a CI specimen's 40-60 % window, 5e-6 by 0.08 %
 YOUNG_ATTENUATION = 1e-3
 #: sigma_cc: full width of its tangent window (fraction of the peak stress): the 98 %
 #: criterion needs a local tangent, so narrower than the shape window; at 400 noise-free
