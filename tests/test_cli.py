@@ -28,6 +28,7 @@ def bpmpipe(*args, cwd=None):
     ("specimen.resolution=5", ["specimen.resolution", "5", "[6, inf)"]),
     ("no.such_key=1", ["no.such_key", "unknown parameter"]),
     ("bond.cohesion=abc", ["bond.cohesion", "abc", "not a number"]),
+    ("specimen.match_ends=yes", ["specimen.match_ends", "yes", "true or false"]),
 ])
 def test_bad_parameter_exits_2_with_one_line_and_writes_nothing(tmp_path, setting, names):
     out = tmp_path / "run.nc"

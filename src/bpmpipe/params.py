@@ -132,6 +132,13 @@ SPECS = {
         6.2e10, "Pa", "contact modulus used during packing (fixed: keeps genesis factor-free)"
     ),
     "specimen.seed": Spec(1, "", "packing seed", low=0, low_open=False, kind=int),
+    "specimen.balanced_servo": Spec(
+        False, "", "genesis's last servo shrinks the jammed packing no faster than it grew "
+        "and evens the two caps' forces, so the packing is bonded jammed and in axial "
+        "equilibrium (docs/specimens.md)", kind=bool),
+    "specimen.match_ends": Spec(
+        False, "", "bond each end layer of a cylinder to the interior's coordination "
+        "(docs/specimens.md)", kind=bool),
     # --- virtual UCS test
     "test.strain_per_transit": _pos(
         6.6e-5, "1", "loading rate: strain imposed while a P-wave crosses the specimen "
@@ -227,6 +234,11 @@ def coerce(key, value):
     if key not in SPECS:
         raise InputError(key, value, "unknown parameter; known: " + ", ".join(sorted(SPECS)))
     spec = SPECS[key]
+    if spec.kind is bool:
+        flag = {"true": True, "false": False}.get(str(value).strip().lower())
+        if flag is None:
+            raise InputError(key, value, spec.allowed())
+        return flag
     if isinstance(value, str):
         text = value.strip()
         if spec.nullable and text.lower() in ("null", "none", "~", ""):

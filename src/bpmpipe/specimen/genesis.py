@@ -9,6 +9,12 @@ modeling support in PFC"; Potyondy & Cundall 2004, section 3.1).
    stress equals the small locked-in stress, then the packing settles.
 4. Bonds are installed at every pair with gap <= the installation gap.
 
+Two switches, off by default (docs/specimens.md): ``specimen.balanced_servo`` makes the
+servo of step 3 shrink no faster than it grew and even the two caps' forces before it
+stops, so the packing is bonded jammed and in axial equilibrium;
+``specimen.match_ends`` bonds each end layer of a cylinder to the interior's
+coordination (:mod:`bpmpipe.specimen.ends`), which the wall layer lacks.
+
 The result depends only on the seed and the specimen parameters, never on the
 calibration factors, so one specimen serves every design point.  Removal of the vessel
 and relaxation with the run's own bond stiffness is the first stage of every virtual
@@ -31,6 +37,7 @@ from bpmpipe.dem.neighbour import pairs_within_gap, spatial_order
 from bpmpipe.dem.state import Particles
 from bpmpipe.dem.walls import PlanarWalls, cylinder_wall_contacts
 from bpmpipe.errors import SimulationError
+from bpmpipe.specimen.ends import match_end_coordination
 
 #: solid fraction used to choose the number of particles (a frictionless dense packing)
 TARGET_SOLID_FRACTION = 0.62
@@ -51,6 +58,15 @@ SERVO_EVERY = 20
 STRESS_TOLERANCE = 0.1
 #: ... on this many consecutive checks
 CONVERGED_CHECKS = 5
+#: ... or this many with ``specimen.balanced_servo``: 500 steps at the target, so that
+#: the packing is bonded when it has stopped relaxing (after 5 checks the stress of most
+#: seeds was still falling: 0.63-0.76 of the target 500 steps later, against 0.76-0.79
+#: after 25; docs/specimens.md)
+BALANCED_CHECKS = 25
+#: ... and within this fraction (stress and caps).  0.05 was measured too: 80-98 k steps
+#: instead of 6-25 k at resolution 13.5, and the packing crept denser meanwhile (porosity
+#: 0.408 against 0.414-0.417)
+BALANCED_TOLERANCE = 0.1
 MAX_GENESIS_STEPS = 200_000
 HEIGHT_OVER_DIAMETER = {"cylinder": 2.0, "disc": 0.5}
 
@@ -99,14 +115,21 @@ class GenesisVessel(Boundary):
         self.radius = radius
         self.height = height
         self.growth = 0.0
+        #: an extra radius strain per step, linear in height: -tilt at the bottom cap, +tilt
+        #: at the top one (the balls of the end that pushes harder shrink, the others grow)
+        self.tilt = 0.0
         #: isotropic wall stress of the last step (Pa)
         self.stress = 0.0
+        #: (bottom cap force - top cap force) / their sum, of the last step
+        self.cap_imbalance = 0.0
 
     def forces(self, model):
         p = model.particles
         radial, _ = cylinder_wall_contacts(0.0, 0.0, self.radius, p.pos, p.radius, p.force,
                                            model.laws.contact_modulus)
-        caps = 0.5 * (abs(model.walls.force[0, 2]) + abs(model.walls.force[1, 2]))
+        bottom, top = abs(model.walls.force[0, 2]), abs(model.walls.force[1, 2])
+        caps = 0.5 * (bottom + top)
+        self.cap_imbalance = (bottom - top) / (bottom + top) if caps > 0.0 else 0.0
         sigma_r = radial / (2.0 * math.pi * self.radius * self.height)
         sigma_z = caps / (math.pi * self.radius**2)
         self.stress = (2.0 * sigma_r + sigma_z) / 3.0
@@ -114,17 +137,22 @@ class GenesisVessel(Boundary):
     def after_integrate(self, model):
         """Scale every radius by (1 + growth), keeping the density; the largest radius
         grew by the returned distance."""
-        if self.growth == 0.0:
+        if self.growth == 0.0 and self.tilt == 0.0:
             return 0.0
         p = model.particles
-        p.radius *= 1.0 + self.growth
-        p.mass *= (1.0 + self.growth) ** 3
-        p.inertia *= (1.0 + self.growth) ** 5
-        return abs(self.growth) * float(p.radius.max())
+        growth = self.growth
+        if self.tilt != 0.0:
+            growth = growth + self.tilt * (2.0 * p.pos[:, 2] / self.height - 1.0)
+        p.radius *= 1.0 + growth
+        p.mass *= (1.0 + growth) ** 3
+        p.inertia *= (1.0 + growth) ** 5
+        return float(np.max(np.abs(growth))) * float(p.radius.max())
 
-    def step(self, model, growth):
-        """One model step with the radii growing by ``growth``; the wall stress (Pa)."""
+    def step(self, model, growth, tilt=0.0):
+        """One model step with the radii growing by ``growth`` (and ``tilt``, see the
+        attribute); the wall stress (Pa)."""
         self.growth = growth
+        self.tilt = tilt
         model.step()
         return self.stress
 
@@ -191,7 +219,7 @@ def _cloud(rng, radius, vessel_r, height, tries=64):
     return pos
 
 
-def _servo(model, vessel, target, modulus, gain, tolerance, steps):
+def _servo(model, vessel, target, modulus, gain, tolerance, steps, balanced=False):
     """Proportional stress servo on the radii.
 
     Every step the radii grow by gain * error * target / modulus, a radius strain
@@ -199,22 +227,44 @@ def _servo(model, vessel, target, modulus, gain, tolerance, steps):
     every :data:`SERVO_EVERY` steps from the averaged wall stress) in a few checks, since
     an isotropic packing's stress responds to a radius strain with a fraction of the
     contact modulus.  Stops when the error is below ``tolerance`` on
-    :data:`CONVERGED_CHECKS` consecutive checks.
+    :data:`CONVERGED_CHECKS` consecutive checks (:data:`BALANCED_CHECKS` if balanced).
+
+    ``balanced`` (``specimen.balanced_servo``) clips the error at -1 too, so the radii
+    shrink no faster than they grew and a jammed packing stays jammed, and adds a radius
+    strain linear in height, with the same gain on the caps' relative force difference:
+    the end that pushes harder shrinks, the other grows, until the caps differ by less
+    than ``tolerance`` as well.  A static packing with frictionless walls carries the
+    same axial force through every cross-section, so unequal caps are a packing still
+    flowing, whose locked-in stress would be graded along the axis once bonded.
+
+    Returns
+    -------
+    (int, float) : the step count and the caps' relative force difference over the
+    last check
     """
     good = 0
     growth = gain * target / modulus
-    while good < CONVERGED_CHECKS:
-        mean = 0.0
+    tilt = 0.0
+    needed = BALANCED_CHECKS if balanced else CONVERGED_CHECKS
+    while good < needed:
+        mean = imbalance = 0.0
         for _ in range(SERVO_EVERY):
-            mean += vessel.step(model, growth) / SERVO_EVERY
+            mean += vessel.step(model, growth, tilt) / SERVO_EVERY
+            imbalance += vessel.cap_imbalance / SERVO_EVERY
         steps += SERVO_EVERY
         error = min(1.0, (target - mean) / target)
-        good = good + 1 if abs(error) < tolerance else 0
+        settled = abs(error) < tolerance
+        if balanced:
+            error = max(-1.0, error)
+            tilt = gain * imbalance * target / modulus
+            settled = settled and abs(imbalance) < tolerance
+        good = good + 1 if settled else 0
         growth = gain * error * target / modulus
         if steps > MAX_GENESIS_STEPS:
             raise SimulationError(f"genesis servo did not converge in {steps} steps (stress "
-                                  f"{mean:.3g} Pa, target {target:.3g} Pa)")
-    return steps
+                                  f"{mean:.3g} Pa, target {target:.3g} Pa, caps "
+                                  f"{imbalance:+.1%} apart)")
+    return steps, imbalance
 
 
 def _largest_bonded_cluster(pos, radius, bond_a, bond_b):
@@ -285,24 +335,28 @@ def make_specimen(params: dict, progress: Callable[[str], None] | None = None) -
     # phase 2: soft contacts; the radii grow under a proportional stress servo until the
     # packing is jammed at a large overlap strain (cheap to reach with a fast servo)
     soft_target = SOFT_OVERLAP_STRAIN * soft
-    steps = _servo(model, vessel, soft_target, soft, SOFT_SERVO_GAIN, SOFT_TOLERANCE, 0)
+    steps, _ = _servo(model, vessel, soft_target, soft, SOFT_SERVO_GAIN, SOFT_TOLERANCE, 0)
     say(f"genesis: soft packing jammed after {steps} steps")
 
     # phase 3: still soft (a 30x larger time step lets the packing rearrange quickly),
     # servo down to the overlap strain of the locked-in stress at the genesis modulus
-    steps = _servo(model, vessel, target * soft / stiff, soft, SOFT_SERVO_GAIN, STRESS_TOLERANCE,
-                   steps)
+    balanced = params["specimen.balanced_servo"]
+    steps, servo_imbalance = _servo(model, vessel, target * soft / stiff, soft, SOFT_SERVO_GAIN,
+                                    BALANCED_TOLERANCE if balanced else STRESS_TOLERANCE,
+                                    steps, balanced=balanced)
     # phase 4: switch to the genesis modulus.  Every contact force scales by the same
     # factor, so the packing stays in equilibrium at the locked-in stress; settle.
     p = model.particles
     p.vel[:] = 0.0
     p.angvel[:] = 0.0
     _set_contact_modulus(model, stiff)
-    stress = 0.0
+    stress = imbalance = 0.0
     for _ in range(SETTLE_STEPS):
         stress += vessel.step(model, 0.0) / SETTLE_STEPS
+        imbalance += vessel.cap_imbalance / SETTLE_STEPS
     steps += SETTLE_STEPS
-    say(f"genesis: locked-in stress {stress:.4g} Pa after {steps} steps")
+    say(f"genesis: locked-in stress {stress:.4g} Pa, cap forces {imbalance:+.1%} apart, after "
+        f"{steps} steps")
 
     p = model.particles
     order = spatial_order(p.pos, 2.0 * float(p.radius.max()))
@@ -311,6 +365,13 @@ def make_specimen(params: dict, progress: Callable[[str], None] | None = None) -
     install_gap = params["specimen.install_gap_ratio"] * float(radius.mean())
     bond_a, bond_b = pairs_within_gap(pos, radius, install_gap)
     pos, radius, bond_a, bond_b, removed = _largest_bonded_cluster(pos, radius, bond_a, bond_b)
+    ends = None
+    if params["specimen.match_ends"] and shape == "cylinder":
+        extra_a, extra_b, ends = match_end_coordination(pos, radius, bond_a, bond_b, height)
+        bond_a, bond_b = np.concatenate([bond_a, extra_a]), np.concatenate([bond_b, extra_b])
+        say(f"genesis: {len(extra_a)} end-layer bonds, end coordination "
+            f"{ends['bottom']['coordination_after']:.2f}/{ends['top']['coordination_after']:.2f}"
+            f" against {ends['interior_coordination']:.2f} inside")
     n = len(radius)
     volume = math.pi * vessel_r**2 * height
     solid = float((4.0 / 3.0 * math.pi * radius**3).sum()) / volume
@@ -330,7 +391,15 @@ def make_specimen(params: dict, progress: Callable[[str], None] | None = None) -
         "coordination": 2.0 * len(bond_a) / n,
         "removed_particles": removed,
         "genesis_steps": steps,
+        "servo_cap_imbalance": servo_imbalance,
+        "cap_imbalance": imbalance,
+        "balanced_servo": int(params["specimen.balanced_servo"]),
+        "match_ends": int(params["specimen.match_ends"]),
     }
+    if ends is not None:
+        attrs["end_bonds"] = len(extra_a)
+        attrs["end_bond_gap_ratio"] = max(ends["bottom"]["last_gap_ratio"],
+                                          ends["top"]["last_gap_ratio"])
     say(f"genesis: {len(bond_a)} bonds, coordination {attrs['coordination']:.2f}, "
         f"{removed} unbonded balls removed, "
         f"porosity {attrs['porosity']:.3f}")

@@ -4,6 +4,7 @@ along the axis and along the radius, for one or several specimens."""
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
 
 from bpmpipe.data.atomic import atomic_path
 from bpmpipe.specimen.check import COORDINATION_TOLERANCE, OVERLAP_TOLERANCE
@@ -55,5 +56,51 @@ def profile_figure(profile_list, labels, title=""):
 def plot_profiles(path, profile_list, labels, title=""):
     """Write :func:`profile_figure` as a PNG, atomically."""
     fig = profile_figure(profile_list, labels, title)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+
+
+def endbench_figure(row_sets, labels):
+    """UCS per packing seed and where the pre-peak breaks lie, for several endbench runs
+    (lists of :mod:`bpmpipe.specimen.endbench` lines): left, each seed's UCS against
+    its seed, one series per run and resolution; right, each seed's fractions of
+    pre-peak breaks in the bottom and top quarters, with the goal's box (both at most
+    :data:`bpmpipe.specimen.endbench.END_QUARTER_GOAL`)."""
+    from bpmpipe.specimen.endbench import END_QUARTER_GOAL
+
+    fig = Figure(figsize=(10.0, 4.2), dpi=110)
+    FigureCanvasAgg(fig)
+    left, right = fig.subplots(1, 2)
+    markers = "osD^v"
+    k = 0
+    for rows, label in zip(row_sets, labels, strict=True):
+        for res in sorted({float(r["resolution"]) for r in rows}):
+            mine = [r for r in rows if float(r["resolution"]) == res]
+            tag = f"{label}, resolution {res:g}"
+            colour, marker = f"C{k % 10}", markers[k % len(markers)]
+            left.plot([r["seed"] for r in mine], [r["ucs_pa"] / 1e6 for r in mine],
+                      marker, color=colour, label=tag)
+            right.plot([r["bottom_quarter"] for r in mine], [r["top_quarter"] for r in mine],
+                       marker, color=colour, label=tag)
+            k += 1
+    left.set_xlabel("packing seed")
+    left.set_ylabel("UCS (MPa)")
+    left.legend(fontsize=7)
+    right.add_patch(Rectangle((0.0, 0.0), END_QUARTER_GOAL, END_QUARTER_GOAL, color="0.9",
+                              zorder=0))
+    right.axvline(0.25, color="0.6", lw=0.8)
+    right.axhline(0.25, color="0.6", lw=0.8)
+    right.set_xlim(0.0, 1.0)
+    right.set_ylim(0.0, 1.0)
+    right.set_xlabel("pre-peak breaks in the bottom quarter")
+    right.set_ylabel("pre-peak breaks in the top quarter")
+    right.set_title(f"shaded: both at most {END_QUARTER_GOAL:.0%}; lines: uniform", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def plot_endbench(path, row_sets, labels):
+    """Write :func:`endbench_figure` as a PNG, atomically."""
+    fig = endbench_figure(row_sets, labels)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
