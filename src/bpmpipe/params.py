@@ -235,6 +235,9 @@ def coerce(key, value):
         raise InputError(key, value, "unknown parameter; known: " + ", ".join(sorted(SPECS)))
     spec = SPECS[key]
     if spec.kind is bool:
+        # a bool, its text, or the 0/1 a netCDF attribute stores it as
+        if isinstance(value, bool) or (isinstance(value, int | float) and value in (0, 1)):
+            return bool(value)
         flag = {"true": True, "false": False}.get(str(value).strip().lower())
         if flag is None:
             raise InputError(key, value, spec.allowed())

@@ -1,6 +1,8 @@
 """Run and specimen files say what they are (Conventions, kind, format_version); readers
 refuse a newer format with an error naming the file role and the path."""
 
+import json
+
 import netCDF4
 import numpy as np
 import pytest
@@ -117,3 +119,24 @@ def test_specimen_errors_name_the_file_not_a_flag(tmp_path, content):
         load_specimen(path)
     assert str(info.value).startswith(f"specimen file = {str(path)!r}: ")
     assert "--specimen" not in str(info.value)
+
+
+def test_boolean_and_null_parameters_are_written_as_netcdf_can_hold_them(tmp_path):
+    from bpmpipe import params as parameters
+    from bpmpipe.data.runfile import parameter_attributes
+
+    p = {"specimen.match_ends": True, "specimen.balanced_servo": False,
+         "test.strain_per_step": None, "bond.cohesion": 1.0}
+    assert parameter_attributes(p) == {"specimen.match_ends": 1, "specimen.balanced_servo": 0,
+                                       "test.strain_per_step": "null", "bond.cohesion": 1.0}
+    path = tmp_path / "run.nc"
+    write_run(path, curves={"step": np.arange(3), "axial_stress": np.zeros(3)},
+              responses={"ucs_pa": 1.0}, params=p, provenance={"seed": 1},
+              breaks={"step": np.zeros(0, np.int64), "gid_a": np.zeros(0, np.int64),
+                      "gid_b": np.zeros(0, np.int64), "mode": np.zeros(0, np.int8),
+                      "position": np.zeros((0, 3))})
+    with netCDF4.Dataset(path) as ds:
+        stored = ds.getncattr("specimen.match_ends")
+        assert json.loads(ds.getncattr("parameters_json"))["specimen.match_ends"] is True
+    # what the attribute holds reads back as the parameter it was
+    assert parameters.coerce("specimen.match_ends", int(stored)) is True

@@ -44,7 +44,7 @@ from bpmpipe.campaign.layout import TEST_RESPONSES
 from bpmpipe.data.atomic import atomic_path, write_text_atomic
 from bpmpipe.data.netcdf import netcdf_attrs
 from bpmpipe.data.provenance import provenance
-from bpmpipe.data.runfile import RUN_FORMAT_VERSION, RUN_KIND
+from bpmpipe.data.runfile import RUN_FORMAT_VERSION, RUN_KIND, parameter_attributes
 from bpmpipe.errors import FileInputError, InputError, SimulationError
 from bpmpipe.params import load_config_sections, resolve
 
@@ -213,7 +213,7 @@ def write_failed_run(path, *, params, seed, ranks, exit_code, message, test="ucs
     attrs = {**netcdf_attrs(RUN_KIND, RUN_FORMAT_VERSION),
              "test": test, "status": "failed", "exit_code": int(exit_code),
              "failure_message": message, "parameters_json": json.dumps(params, sort_keys=True)}
-    attrs.update({key: "null" if value is None else value for key, value in params.items()})
+    attrs.update(parameter_attributes(params))
     attrs.update(provenance(params, seed=seed, ranks=ranks))
     with atomic_path(path) as tmp:
         xr.Dataset(attrs=attrs).to_netcdf(tmp, engine="netcdf4")

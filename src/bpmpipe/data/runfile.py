@@ -92,8 +92,11 @@ RESPONSE_META.update({feature.name: (feature.unit, feature.definition)
                       for feature in COMPARABLE_FEATURES if feature.name not in RESPONSE_META})
 
 
-def _attr(value):
-    return "null" if value is None else value
+def parameter_attributes(params):
+    """Every parameter as a netCDF attribute: ``"null"`` for None and 0/1 for a boolean
+    (netCDF has neither); ``parameters_json`` keeps the values as they are."""
+    return {key: "null" if value is None else int(value) if isinstance(value, bool)
+            else value for key, value in params.items()}
 
 
 def write_run(path: str | os.PathLike, *, curves: dict, responses: dict, params: dict,
@@ -127,7 +130,7 @@ def write_run(path: str | os.PathLike, *, curves: dict, responses: dict, params:
     data["break_position"] = (("break", "xyz"), breaks["position"],
                               {"units": "m", "long_name": "bond centre at break"})
     attrs = {"test": test, "parameters_json": json.dumps(params, sort_keys=True)}
-    attrs.update({key: _attr(value) for key, value in params.items()})
+    attrs.update(parameter_attributes(params))
     attrs.update(provenance)
     attrs.update({"title": f"bpmpipe virtual {test} test", **netcdf_attrs(RUN_KIND,
                                                                          RUN_FORMAT_VERSION)})
