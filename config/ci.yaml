@@ -7,6 +7,10 @@ campaign: ci
 # the physics; the quasi-static rate is the default campaign's)
 specimen:
   resolution: 7.0
+  # the earlier genesis: the gap benchmark's signatures and spent seeds (docs/gap.md) were
+  # all measured on its specimens
+  balanced_servo: false
+  match_ends: false
 test:
   strain_per_transit: 1.32e-4
   relax_steps: 1000

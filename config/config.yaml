@@ -245,6 +245,13 @@ specimen:                      # genesis: one packing per seed, shared by all de
   # their near neighbours (< 0.3 % dropped, coordination 6.0 instead of 4.7, as PFC
   # models of granite have) and the UCS scatter falls to 3 %.
   install_gap_ratio: 0.05
+  # Ends like the interior (docs/specimens.md; bpmpipe's defaults are off, so single runs
+  # and the golden values keep the earlier genesis).  Without them 85 % of a default UCS
+  # test's pre-peak breaks lie in the two end quarters (16 seeds at 13.5: 49 %): the layer
+  # grown against each cap has 20 % fewer bonds per ball, and the last servo bonded a
+  # packing still relaxing (locked-in stress 0.63-0.76 of its target by seed).
+  balanced_servo: true         # shrink no faster than grown, caps even, 25 checks at target
+  match_ends: true             # each end layer bonded to the interior's coordination
 
 test:                          # the virtual UCS test
   strain_per_transit: 6.6e-5   # loading rate: strain while a P-wave crosses the specimen

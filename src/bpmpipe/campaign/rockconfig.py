@@ -62,11 +62,13 @@ OPTIONAL_TARGETS = ("poisson", "bts", "sigma1", "ci_ratio")
 #: the CI size's settings, config/ci.yaml's (a --configfile given on the command line
 #: replaces the profile's config/ci.yaml, so the rock's file carries them itself)
 CI_SETTINGS = textwrap.dedent("""\
-    # CI size (config/ci.yaml): ~540 particles, twice the default loading rate, platens
-    # ramped up over 3 transits, 3 centre runs, at most 3 validation seeds and 1 per
-    # extreme; checks that the campaign runs, not the physics.
+    # CI size (config/ci.yaml): ~540 particles, the earlier genesis, twice the default
+    # loading rate, platens ramped up over 3 transits, 3 centre runs, at most 3
+    # validation seeds and 1 per extreme; checks that the campaign runs, not the physics.
     specimen:
       resolution: 7.0
+      balanced_servo: false
+      match_ends: false
     test:
       strain_per_transit: 1.32e-4
       relax_steps: 1000
