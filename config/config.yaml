@@ -82,10 +82,13 @@ weights: {}
 #
 # The optimiser searches the factorial cube (coded -1..+1, `optimize.search`), so the
 # targets should lie well inside the ranges.  Measured with this DEM at resolution 13.5
-# and the installation gap below (seed 1): sigma_c = c = 175 MPa, E_bar = 90 GPa give
-# UCS 208 MPa, E 68.7 GPa; sigma_c = c = 275 MPa, E_bar = 120 GPa give UCS 321 +/- 10
-# MPa, E 91 GPa (8 seeds).  So UCS ~ 1.17 sigma_c and E ~ 0.76 E_bar, and the Lac du
-# Bonnet targets sit near the centre of:
+# and the installation gap below (seed 1), on the earlier genesis: sigma_c = c = 175
+# MPa, E_bar = 90 GPa give UCS 208 MPa, E 68.7 GPa; sigma_c = c = 275 MPa, E_bar = 120
+# GPa give UCS 321 +/- 10 MPa, E 91 GPa (8 seeds).  So UCS ~ 1.17 sigma_c and E ~ 0.76
+# E_bar, and the Lac du Bonnet targets sat near the centre of the ranges below.  With
+# the genesis switches of `specimen:` the centre gives UCS 246.7 MPa, E 71.5 GPa (6
+# seeds): UCS ~ 1.41 sigma_c, and the pick's sigma_c sits at the factorial cube's lower
+# edge (docs/specimens.md); the ranges are not re-centred yet.
 # -------------------------------------------------------------------------------------
 factors:
   bond.tensile_strength: {low: 1.0e+8, high: 2.5e+8}     # Pa, sigma_c

@@ -83,7 +83,7 @@ def test_lac_du_bonnet_gives_back_the_default_targets(default_config):
 def test_init_command_writes_once_and_refuses_to_overwrite(far_rock, tmp_path, capsys):
     out = tmp_path / "far.yaml"
     assert main(["init", "--lab", str(far_rock), "--out", str(out)]) == 0
-    assert "k1 = 1.17" in out.read_text()
+    assert f"k1 = {SCALING['default'][0]:g}" in out.read_text()
     assert main(["init", "--lab", str(far_rock), "--out", str(out)]) == 2
     assert "--force" in capsys.readouterr().err
 

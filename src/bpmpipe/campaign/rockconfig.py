@@ -34,10 +34,12 @@ from bpmpipe.lab.labsummary import summarize
 
 #: the model's scaling (k1, k2) per specimen size, measured with this DEM and the default
 #: installation gap (config/config.yaml and config/ci.yaml state the runs): resolution
-#: 13.5, sigma_c = c = 175 MPa, E_bar = 90 GPa -> UCS 208 MPa, E 68.7 GPa, and 275 / 120 ->
-#: 321 MPa / 91 GPa (8 seeds): k1 = 1.17, k2 = 0.76; resolution 7 at the CI loading rate,
-#: 400 / 160 -> 345 MPa / 99 GPa (seeds 1-2): k1 = 0.86, k2 = 0.62
-SCALING = {"default": (1.17, 0.76), "ci": (0.86, 0.62)}
+#: 13.5 with both genesis switches (the default campaign's specimens), sigma_c = c = 175
+#: MPa, E_bar = 90 GPa -> UCS 246.7 MPa, E 71.5 GPa (the 6 centre runs of the default
+#: campaign, docs/specimens.md): k1 = 1.41, k2 = 0.79 (the earlier genesis: 1.17, 0.76);
+#: resolution 7 at the CI loading rate, earlier genesis, 400 / 160 -> 345 MPa / 99 GPa
+#: (seeds 1-2): k1 = 0.86, k2 = 0.62
+SCALING = {"default": (1.41, 0.79), "ci": (0.86, 0.62)}
 
 #: relative half-width of the strength and modulus ranges: the default campaign's
 #: (sigma_c 100-250 MPa about 175: 0.43; E_bar 60-120 GPa about 90: 1/3), wide enough
