@@ -162,7 +162,7 @@ def test_the_vessel_tilt_grows_the_radii_linearly_in_height():
 
 
 def test_endbench_summary_figures_on_known_lines(tmp_path):
-    from bpmpipe.specimen.endbench import main, summarize
+    from bpmpipe.bench_ends import main, summarize
 
     def row(res, seed, ucs, bottom, top):
         return {"resolution": res, "seed": seed, "ucs_pa": ucs, "young_pa": 4e10,

@@ -48,6 +48,9 @@ SEATED_GAP = 1.0e-3
 #: smallest seated coverage of an end that passes: a random monolayer on a flat wall
 #: covers about half of it; a carved end touches the platen with a few balls (< 0.1)
 MIN_SEATED_COVERAGE = 0.3
+#: the issue's goal for the share of a UCS test's pre-peak breaks in each end quarter
+#: (uniform: 0.25), read by the benchmark :mod:`bpmpipe.bench_ends`
+END_QUARTER_GOAL = 0.35
 #: points per ball of the quadrature of the radial porosity (a fixed, seedless set)
 QUADRATURE_POINTS = 256
 

@@ -7,7 +7,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from bpmpipe.data.atomic import atomic_path
-from bpmpipe.specimen.check import COORDINATION_TOLERANCE, OVERLAP_TOLERANCE
+from bpmpipe.specimen.check import COORDINATION_TOLERANCE, END_QUARTER_GOAL, OVERLAP_TOLERANCE
 
 
 def _centres(edges):
@@ -62,12 +62,10 @@ def plot_profiles(path, profile_list, labels, title=""):
 
 def endbench_figure(row_sets, labels):
     """UCS per packing seed and where the pre-peak breaks lie, for several endbench runs
-    (lists of :mod:`bpmpipe.specimen.endbench` lines): left, each seed's UCS against
+    (lists of :mod:`bpmpipe.bench_ends` lines): left, each seed's UCS against
     its seed, one series per run and resolution; right, each seed's fractions of
     pre-peak breaks in the bottom and top quarters, with the goal's box (both at most
-    :data:`bpmpipe.specimen.endbench.END_QUARTER_GOAL`)."""
-    from bpmpipe.specimen.endbench import END_QUARTER_GOAL
-
+    :data:`bpmpipe.specimen.check.END_QUARTER_GOAL`)."""
     fig = Figure(figsize=(10.0, 4.2), dpi=110)
     FigureCanvasAgg(fig)
     left, right = fig.subplots(1, 2)

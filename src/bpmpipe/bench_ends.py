@@ -1,7 +1,7 @@
 """Benchmark of where UCS specimens fail: one UCS test per (resolution, seed), each
 printed as one JSON line (docs/specimens.md)::
 
-    python -m bpmpipe.specimen.endbench --resolutions 13.5,20 --seeds 1-8 \\
+    python -m bpmpipe.bench_ends --resolutions 13.5,20 --seeds 1-8 \\
         [--specimens DIR] [--cracks DIR] [--set NAME=VALUE ...] > runs.jsonl
 
 Each line holds the resolution, seed, UCS, E, Poisson's ratio, the fractions of the
@@ -14,8 +14,9 @@ benchmark, minutes per run at resolution 20; not a test.
 
 ``--summary RUNS.jsonl`` reads such lines instead and prints one JSON summary: per
 resolution the UCS mean, seed sd and lowest seed, the mean end-quarter fractions and
-how many seeds have both at most :data:`END_QUARTER_GOAL`; and the UCS change from the
-coarsest to the finest resolution with its 95 % interval
+how many seeds have both at most
+:data:`bpmpipe.specimen.check.END_QUARTER_GOAL`; and the UCS change from the coarsest
+to the finest resolution with its 95 % interval
 (:func:`bpmpipe.campaign.convergence.relative_change`).
 """
 
@@ -29,10 +30,12 @@ from pathlib import Path
 import numpy as np
 
 from bpmpipe import params as parameters
-from bpmpipe.specimen.check import end_quarter_break_fractions, profiles, verdict
-
-#: the issue's goal for the share of the pre-peak breaks in each end quarter
-END_QUARTER_GOAL = 0.35
+from bpmpipe.specimen.check import (
+    END_QUARTER_GOAL,
+    end_quarter_break_fractions,
+    profiles,
+    verdict,
+)
 
 
 def summarize(rows):
@@ -112,7 +115,7 @@ def run_one(resolution, seed, overrides, specimens=None, cracks=None):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m bpmpipe.specimen.endbench",
+    ap = argparse.ArgumentParser(prog="python -m bpmpipe.bench_ends",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--resolutions", default="13.5,20")
     ap.add_argument("--seeds", default="1-8", help="first-last (default 1-8)")
