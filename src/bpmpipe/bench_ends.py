@@ -80,18 +80,11 @@ def _seeds(text):
 def run_one(resolution, seed, overrides, specimens=None, cracks=None):
     """UCS, E, nu, end-quarter break fractions and specimen check of one test (dict)."""
     from bpmpipe.lab.ucs import run_ucs
-    from bpmpipe.specimen.genesis import make_specimen
-    from bpmpipe.specimen.io import load_specimen, save_specimen
+    from bpmpipe.specimen.io import kept_specimen
 
     p = parameters.resolve([*overrides, ("specimen.resolution", resolution),
                             ("specimen.seed", seed), ("test.progress_every", 0)])
-    path = Path(specimens) / f"r{resolution:g}_s{seed}.nc" if specimens else None
-    if path is not None and path.exists():
-        specimen = load_specimen(path)
-    else:
-        specimen = make_specimen(p)
-        if path is not None:
-            save_specimen(specimen, path)
+    specimen = kept_specimen(p, specimens)
     check = verdict(profiles(specimen))
     result = run_ucs(specimen, p)
     breaks = result.model.gathered_breaks()

@@ -78,20 +78,12 @@ def measure_levels(base, seeds, levels=LEVELS, specimens=None, say=print):
         Read / keep the specimens here (``r<resolution>_s<seed>.nc``).
     """
     from bpmpipe.lab.ucs import run_ucs
-    from bpmpipe.specimen.genesis import make_specimen
-    from bpmpipe.specimen.io import load_specimen, save_specimen
+    from bpmpipe.specimen.io import kept_specimen
 
     rows = []
     for seed in seeds:
         p = {**base, "specimen.seed": seed}
-        path = (Path(specimens) / f"r{p['specimen.resolution']:g}_s{seed}.nc"
-                if specimens else None)
-        if path is not None and path.exists():
-            specimen = load_specimen(path)
-        else:
-            specimen = make_specimen(p)
-            if path is not None:
-                save_specimen(specimen, path)
+        specimen = kept_specimen(p, specimens)
         plain_run = run_features(run_ucs(specimen, p), specimen)
         for name, etas in levels.items():
             rows.append({"effect": name, "eta": 0.0, "seed": seed, **plain_run})

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -10,7 +11,7 @@ import xarray as xr
 from bpmpipe.data.atomic import atomic_path
 from bpmpipe.data.netcdf import check_format, load_netcdf, netcdf_attrs
 from bpmpipe.errors import FileInputError
-from bpmpipe.specimen.genesis import Specimen
+from bpmpipe.specimen.genesis import Specimen, make_specimen
 
 REQUIRED = ("position", "radius", "bond_a", "bond_b")
 
@@ -84,3 +85,17 @@ def load_specimen(path: str | os.PathLike) -> Specimen:
         if key not in attrs:
             raise FileInputError(SPECIMEN_FILE, path, f"attribute {key!r} missing")
     return Specimen(pos, radius, a, b, attrs)
+
+
+def kept_specimen(params: dict, folder: str | os.PathLike | None) -> Specimen:
+    """The specimen of ``params``, read from ``folder/r<resolution>_s<seed>.nc`` when that
+    file exists, else made (and written there when ``folder`` is given): the benchmarks
+    that keep their specimens between runs, or read ones another genesis made."""
+    path = (Path(folder) / f"r{params['specimen.resolution']:g}_s{params['specimen.seed']}.nc"
+            if folder else None)
+    if path is not None and path.exists():
+        return load_specimen(path)
+    specimen = make_specimen(params)
+    if path is not None:
+        save_specimen(specimen, path)
+    return specimen
