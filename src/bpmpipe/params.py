@@ -133,9 +133,9 @@ SPECS = {
     ),
     "specimen.seed": Spec(1, "", "packing seed", low=0, low_open=False, kind=int),
     "specimen.balanced_servo": Spec(
-        False, "", "genesis's last servo shrinks the jammed packing no faster than it grew "
-        "and evens the two caps' forces, so the packing is bonded jammed and in axial "
-        "equilibrium (docs/specimens.md)", kind=bool),
+        False, "", "genesis's last servo shrinks the jammed packing no faster than it grew, "
+        "evens the two caps' forces and the contact overlap of ten height bands, and the "
+        "packing is bonded at its stop, not after a settle (docs/specimens.md)", kind=bool),
     "specimen.match_ends": Spec(
         False, "", "bond each end layer of a cylinder to the interior's coordination "
         "(docs/specimens.md)", kind=bool),

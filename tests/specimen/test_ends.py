@@ -1,5 +1,6 @@
 """End layers bonded to the interior's coordination: exact answers on a lattice, nearest
-pairs first, and genesis with the balanced servo and matched ends on a small specimen."""
+pairs first; the balanced servo's height bands against a slow reference; and genesis with
+the balanced servo and matched ends on a small specimen."""
 
 import json
 import math
@@ -11,7 +12,13 @@ from scipy.spatial import cKDTree
 from bpmpipe import params
 from bpmpipe.specimen.check import COORDINATION_TOLERANCE, SLICE_FRACTION, profiles
 from bpmpipe.specimen.ends import END_LAYER_DIAMETERS, match_end_coordination
-from bpmpipe.specimen.genesis import make_specimen
+from bpmpipe.specimen.genesis import (
+    BALANCE_BANDS,
+    BALANCED_TOLERANCE,
+    band_centres,
+    band_overlap_strain,
+    make_specimen,
+)
 
 SPACING = 1.0  # balls of radius 0.5 touching on a simple cubic lattice
 LAYERS = 12
@@ -100,12 +107,71 @@ def balanced():
                                          ("specimen.match_ends", "true")]))
 
 
+def slow_band_overlap_strain(pos, radius, i, j, height, bands):
+    """One pair at a time: the mean of overlap / (R_i + R_j) over the touching pairs
+    whose centres' mean height lies in each band."""
+    total, count = np.zeros(bands), np.zeros(bands)
+    for a, b in zip(i, j, strict=True):
+        dist = math.dist(pos[a], pos[b])
+        reach = radius[a] + radius[b]
+        if dist < reach:
+            band = min(int((pos[a][2] + pos[b][2]) / 2 / height * bands), bands - 1)
+            total[band] += (reach - dist) / reach
+            count[band] += 1
+    return np.divide(total, count, out=np.zeros(bands), where=count > 0)
+
+
+def test_band_overlap_strain_matches_the_pair_by_pair_reference():
+    rng = np.random.default_rng(7)
+    pos = rng.uniform(0.0, 1.0, (300, 3))
+    radius = rng.uniform(0.04, 0.08, 300)
+    i, j = np.triu_indices(300, k=1)
+    fast = band_overlap_strain(pos, radius, i, j, 1.0, 6)
+    np.testing.assert_allclose(fast, slow_band_overlap_strain(pos, radius, i, j, 1.0, 6),
+                               rtol=1e-12)
+    assert (fast > 0.0).all()
+    # a band without a touching pair reads 0: two touching balls, both in the top band
+    lone = band_overlap_strain(np.array([[0, 0, 0.9], [0, 0, 0.95]]), np.array([0.03, 0.03]),
+                               np.array([0]), np.array([1]), 1.0, 4)
+    np.testing.assert_allclose(lone, [0.0, 0.0, 0.0, 1.0 - 0.05 / 0.06], rtol=1e-12)
+
+
+def test_the_vessel_band_growth_is_linear_between_band_centres():
+    from types import SimpleNamespace
+
+    from bpmpipe.specimen.genesis import GenesisVessel
+
+    centres = band_centres(1.0, 4)   # 0.125, 0.375, 0.625, 0.875
+    z = np.array([0.0, 0.125, 0.25, 0.875, 1.0])
+    radius = np.full(5, 0.01)
+    particles = SimpleNamespace(pos=np.stack([np.zeros(5), np.zeros(5), z], axis=1),
+                                radius=radius.copy(), mass=np.ones(5), inertia=np.ones(5))
+    vessel = GenesisVessel(0.5, 1.0)
+    vessel.band_growth = np.array([1e-5, 3e-5, 0.0, -2e-5])
+    vessel.after_integrate(SimpleNamespace(particles=particles))
+    # flat beyond the end centres, halfway between the first two
+    factor = 1.0 + np.array([1e-5, 1e-5, 2e-5, -2e-5, -2e-5])
+    np.testing.assert_allclose(centres, [0.125, 0.375, 0.625, 0.875], rtol=1e-15)
+    np.testing.assert_allclose(particles.radius, radius * factor, rtol=1e-15)
+
+
 def test_balanced_matched_genesis_has_uniform_ends_and_balanced_caps(balanced):
     a = balanced.attrs
     assert (a["balanced_servo"], a["match_ends"]) == (1, 1)
     assert a["end_bonds"] > 0 and a["end_bond_gap_ratio"] <= 0.5
-    # the servo stops only with the caps within its tolerance (10 %) of each other
-    assert abs(a["servo_cap_imbalance"]) < 0.1
+    # the servo stops only with the caps and every height band within its tolerance (10 %)
+    assert abs(a["servo_cap_imbalance"]) < BALANCED_TOLERANCE
+    assert a["servo_band_spread"] < BALANCED_TOLERANCE
+    # bonded at the stop: the bands of the file are those the servo saw last (the
+    # touching pairs are all bonded at this gap; the end bonds added do not touch)
+    bands = band_overlap_strain(balanced.position, balanced.radius, balanced.bond_a,
+                                balanced.bond_b, a["height"], BALANCE_BANDS)
+    assert np.abs(1.0 - bands / bands.mean()).max() == pytest.approx(a["servo_band_spread"],
+                                                                     rel=1e-9)
+    # ... at the stress it held, not the flowing packing's after a settle (0.70-0.79 of
+    # the target with the settle, docs/specimens.md)
+    assert a["locked_in_stress"] == pytest.approx(a["locked_in_stress_target"],
+                                                  rel=BALANCED_TOLERANCE)
     z, h = balanced.position[:, 2], a["height"]
     n = balanced.count
     degree = _degree(n, balanced.bond_a, balanced.bond_b)

@@ -10,8 +10,9 @@ modeling support in PFC"; Potyondy & Cundall 2004, section 3.1).
 4. Bonds are installed at every pair with gap <= the installation gap.
 
 Two switches, off by default (docs/specimens.md): ``specimen.balanced_servo`` makes the
-servo of step 3 shrink no faster than it grew and even the two caps' forces before it
-stops, so the packing is bonded jammed and in axial equilibrium;
+servo of step 3 shrink no faster than it grew, even the two caps' forces and the mean
+contact overlap of every height band before it stops, and bonds the packing at that
+stop instead of after the settle;
 ``specimen.match_ends`` bonds each end layer of a cylinder to the interior's
 coordination (:mod:`bpmpipe.specimen.ends`), which the wall layer lacks.
 
@@ -58,15 +59,17 @@ SERVO_EVERY = 20
 STRESS_TOLERANCE = 0.1
 #: ... on this many consecutive checks
 CONVERGED_CHECKS = 5
-#: ... or this many with ``specimen.balanced_servo``: 500 steps at the target, so that
-#: the packing is bonded when it has stopped relaxing (after 5 checks the stress of most
-#: seeds was still falling: 0.63-0.76 of the target 500 steps later, against 0.76-0.79
-#: after 25; docs/specimens.md)
+#: ... or this many with ``specimen.balanced_servo``: 500 steps held at the target, caps
+#: and bands even, so that a servo passing through the target is not taken for one that
+#: holds it (docs/specimens.md)
 BALANCED_CHECKS = 25
-#: ... and within this fraction (stress and caps).  0.05 was measured too: 80-98 k steps
-#: instead of 6-25 k at resolution 13.5, and the packing crept denser meanwhile (porosity
-#: 0.408 against 0.414-0.417)
+#: ... and within this fraction (stress, caps and height bands).  0.05 was measured too,
+#: on the caps and stress alone: 80-98 k steps instead of 6-25 k at resolution 13.5, and
+#: the packing crept denser meanwhile (porosity 0.408 against 0.414-0.417)
 BALANCED_TOLERANCE = 0.1
+#: ``specimen.balanced_servo`` evens the mean contact overlap strain of this many height
+#: bands (about 1,400 balls each at resolution 20, 430 at 13.5)
+BALANCE_BANDS = 10
 MAX_GENESIS_STEPS = 200_000
 HEIGHT_OVER_DIAMETER = {"cylinder": 2.0, "disc": 0.5}
 
@@ -122,6 +125,9 @@ class GenesisVessel(Boundary):
         self.stress = 0.0
         #: (bottom cap force - top cap force) / their sum, of the last step
         self.cap_imbalance = 0.0
+        #: an extra radius strain per step at the centre of each of :data:`BALANCE_BANDS`
+        #: height bands, interpolated linearly in height between them (None: none)
+        self.band_growth = None
 
     def forces(self, model):
         p = model.particles
@@ -137,12 +143,16 @@ class GenesisVessel(Boundary):
     def after_integrate(self, model):
         """Scale every radius by (1 + growth), keeping the density; the largest radius
         grew by the returned distance."""
-        if self.growth == 0.0 and self.tilt == 0.0:
+        if self.growth == 0.0 and self.tilt == 0.0 and self.band_growth is None:
             return 0.0
         p = model.particles
         growth = self.growth
         if self.tilt != 0.0:
             growth = growth + self.tilt * (2.0 * p.pos[:, 2] / self.height - 1.0)
+        if self.band_growth is not None:
+            growth = growth + np.interp(p.pos[:, 2], band_centres(self.height,
+                                                                  len(self.band_growth)),
+                                        self.band_growth)
         p.radius *= 1.0 + growth
         p.mass *= (1.0 + growth) ** 3
         p.inertia *= (1.0 + growth) ** 5
@@ -155,6 +165,26 @@ class GenesisVessel(Boundary):
         self.tilt = tilt
         model.step()
         return self.stress
+
+
+def band_centres(height, bands):
+    """Heights of the centres of ``bands`` equal bands of ``height``."""
+    return (np.arange(bands) + 0.5) * (height / bands)
+
+
+def band_overlap_strain(pos, radius, i, j, height, bands):
+    """Mean overlap strain, overlap / (R_i + R_j), of the touching pairs among ``i``, ``j``
+    in each of ``bands`` equal height bands (a pair belongs to the band of the mean
+    height of its two centres; 0 in a band without one)."""
+    d = pos[j] - pos[i]
+    reach = radius[i] + radius[j]
+    dist = np.sqrt((d * d).sum(axis=1))
+    touching = dist < reach
+    strain = 1.0 - dist[touching] / reach[touching]
+    middle = 0.5 * (pos[i, 2] + pos[j, 2])[touching]
+    band = np.clip((middle * (bands / height)).astype(np.int64), 0, bands - 1)
+    count = np.bincount(band, minlength=bands)
+    return np.bincount(band, weights=strain, minlength=bands) / np.maximum(count, 1)
 
 
 def _set_contact_modulus(model, modulus):
@@ -230,21 +260,26 @@ def _servo(model, vessel, target, modulus, gain, tolerance, steps, balanced=Fals
     :data:`CONVERGED_CHECKS` consecutive checks (:data:`BALANCED_CHECKS` if balanced).
 
     ``balanced`` (``specimen.balanced_servo``) clips the error at -1 too, so the radii
-    shrink no faster than they grew and a jammed packing stays jammed, and adds a radius
-    strain linear in height, with the same gain on the caps' relative force difference:
-    the end that pushes harder shrinks, the other grows, until the caps differ by less
-    than ``tolerance`` as well.  A static packing with frictionless walls carries the
-    same axial force through every cross-section, so unequal caps are a packing still
-    flowing, whose locked-in stress would be graded along the axis once bonded.
+    shrink no faster than they grew and a jammed packing stays jammed, and adds two
+    radius strains with the same gain.  One is linear in height, on the caps' relative
+    force difference: the end that pushes harder shrinks, the other grows.  A static
+    packing with frictionless walls carries the same axial force through every
+    cross-section, so unequal caps are a packing still flowing.  The other evens the mean
+    contact overlap strain of :data:`BALANCE_BANDS` height bands (each band's balls grow
+    by its relative shortfall), which the caps cannot see: a packing whose middle is
+    more compressed than both ends.  The servo stops only when the caps and every band
+    are within ``tolerance`` as well.
 
     Returns
     -------
-    (int, float) : the step count and the caps' relative force difference over the
-    last check
+    (int, float, float, float) : the step count; over the last check, the wall stress
+    and the caps' relative force difference; the bands' largest relative deviation from
+    their mean at the stop (NaN unless balanced)
     """
     good = 0
     growth = gain * target / modulus
     tilt = 0.0
+    spread = math.nan
     needed = BALANCED_CHECKS if balanced else CONVERGED_CHECKS
     while good < needed:
         mean = imbalance = 0.0
@@ -257,14 +292,23 @@ def _servo(model, vessel, target, modulus, gain, tolerance, steps, balanced=Fals
         if balanced:
             error = max(-1.0, error)
             tilt = gain * imbalance * target / modulus
-            settled = settled and abs(imbalance) < tolerance
+            p = model.particles
+            bands = band_overlap_strain(p.pos, p.radius, model.contacts.i, model.contacts.j,
+                                        vessel.height, BALANCE_BANDS)
+            shortfall = 1.0 - bands / bands.mean() if bands.mean() > 0.0 \
+                else np.zeros(BALANCE_BANDS)
+            spread = float(np.abs(shortfall).max())
+            vessel.band_growth = gain * np.clip(shortfall, -1.0, 1.0) * target / modulus
+            settled = settled and abs(imbalance) < tolerance and spread < tolerance
         good = good + 1 if settled else 0
         growth = gain * error * target / modulus
         if steps > MAX_GENESIS_STEPS:
             raise SimulationError(f"genesis servo did not converge in {steps} steps (stress "
                                   f"{mean:.3g} Pa, target {target:.3g} Pa, caps "
-                                  f"{imbalance:+.1%} apart)")
-    return steps, imbalance
+                                  f"{imbalance:+.1%} apart, height bands up to "
+                                  f"{spread:.1%} off their mean)")
+    vessel.band_growth = None
+    return steps, mean, imbalance, spread
 
 
 def _largest_bonded_cluster(pos, radius, bond_a, bond_b):
@@ -335,26 +379,38 @@ def make_specimen(params: dict, progress: Callable[[str], None] | None = None) -
     # phase 2: soft contacts; the radii grow under a proportional stress servo until the
     # packing is jammed at a large overlap strain (cheap to reach with a fast servo)
     soft_target = SOFT_OVERLAP_STRAIN * soft
-    steps, _ = _servo(model, vessel, soft_target, soft, SOFT_SERVO_GAIN, SOFT_TOLERANCE, 0)
+    steps, _, _, _ = _servo(model, vessel, soft_target, soft, SOFT_SERVO_GAIN, SOFT_TOLERANCE,
+                            0)
     say(f"genesis: soft packing jammed after {steps} steps")
 
     # phase 3: still soft (a 30x larger time step lets the packing rearrange quickly),
     # servo down to the overlap strain of the locked-in stress at the genesis modulus
     balanced = params["specimen.balanced_servo"]
-    steps, servo_imbalance = _servo(model, vessel, target * soft / stiff, soft, SOFT_SERVO_GAIN,
-                                    BALANCED_TOLERANCE if balanced else STRESS_TOLERANCE,
-                                    steps, balanced=balanced)
-    # phase 4: switch to the genesis modulus.  Every contact force scales by the same
-    # factor, so the packing stays in equilibrium at the locked-in stress; settle.
-    p = model.particles
-    p.vel[:] = 0.0
-    p.angvel[:] = 0.0
-    _set_contact_modulus(model, stiff)
-    stress = imbalance = 0.0
-    for _ in range(SETTLE_STEPS):
-        stress += vessel.step(model, 0.0) / SETTLE_STEPS
-        imbalance += vessel.cap_imbalance / SETTLE_STEPS
-    steps += SETTLE_STEPS
+    steps, servo_stress, servo_imbalance, band_spread = _servo(
+        model, vessel, target * soft / stiff, soft, SOFT_SERVO_GAIN,
+        BALANCED_TOLERANCE if balanced else STRESS_TOLERANCE, steps, balanced=balanced)
+    if balanced:
+        # bonded at the servo's stop, at the stress it held: with the radii no longer
+        # servoed the packing flows (seed 2 at resolution 20: 0.34 of the target at the end
+        # of the 500 settle steps, 0.67 on average over them, 6e-5 after 5,000) and the
+        # flow grades the overlaps along the axis (bottom band 0.73, top 1.20 of their
+        # mean after the settle; docs/specimens.md).  The contact forces are linear in
+        # the modulus, so at the genesis modulus the packing holds the servo's stress
+        # scaled by stiff / soft.
+        stress, imbalance = servo_stress * stiff / soft, servo_imbalance
+    else:
+        # phase 4 of the earlier genesis (kept bit for bit): switch to the genesis modulus
+        # and settle.  Every contact force scales by the same factor, but the packing is
+        # not static (above), so the settle's mean stress is below the servo's.
+        p = model.particles
+        p.vel[:] = 0.0
+        p.angvel[:] = 0.0
+        _set_contact_modulus(model, stiff)
+        stress = imbalance = 0.0
+        for _ in range(SETTLE_STEPS):
+            stress += vessel.step(model, 0.0) / SETTLE_STEPS
+            imbalance += vessel.cap_imbalance / SETTLE_STEPS
+        steps += SETTLE_STEPS
     say(f"genesis: locked-in stress {stress:.4g} Pa, cap forces {imbalance:+.1%} apart, after "
         f"{steps} steps")
 
@@ -396,6 +452,8 @@ def make_specimen(params: dict, progress: Callable[[str], None] | None = None) -
         "balanced_servo": int(params["specimen.balanced_servo"]),
         "match_ends": int(params["specimen.match_ends"]),
     }
+    if balanced:
+        attrs["servo_band_spread"] = band_spread
     if ends is not None:
         attrs["end_bonds"] = len(extra_a)
         attrs["end_bond_gap_ratio"] = max(ends["bottom"]["last_gap_ratio"],
