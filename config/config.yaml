@@ -85,15 +85,17 @@ weights: {}
 # and the installation gap below (seed 1), on the earlier genesis: sigma_c = c = 175
 # MPa, E_bar = 90 GPa give UCS 208 MPa, E 68.7 GPa; sigma_c = c = 275 MPa, E_bar = 120
 # GPa give UCS 321 +/- 10 MPa, E 91 GPa (8 seeds).  So UCS ~ 1.17 sigma_c and E ~ 0.76
-# E_bar, and the Lac du Bonnet targets sat near the centre of the ranges below.  With
-# the genesis switches of `specimen:` the centre gives UCS 246.7 MPa, E 71.5 GPa (6
-# seeds): UCS ~ 1.41 sigma_c, and the pick's sigma_c sits at the factorial cube's lower
-# edge (docs/specimens.md); the ranges are not re-centred yet.
+# E_bar, and the Lac du Bonnet targets sat near the centre of ranges of 100-250 MPa and
+# 60-120 GPa.  With the genesis switches of `specimen:` that centre gave UCS 246.7 MPa,
+# E 71.5 GPa (6 seeds): UCS ~ 1.41 sigma_c, E ~ 0.79 E_bar, and the pick's sigma_c sat
+# at the factorial cube's lower edge.  So the ranges below are centred on the targets by
+# that scaling, with the same relative widths, as `bpmpipe init` centres them
+# (docs/specimens.md).
 # -------------------------------------------------------------------------------------
 factors:
-  bond.tensile_strength: {low: 1.0e+8, high: 2.5e+8}     # Pa, sigma_c
-  bond.cohesion: {low: 1.0e+8, high: 2.5e+8}             # Pa, c
-  bond.effective_modulus: {low: 6.0e+10, high: 1.2e+11}  # Pa, E_bar
+  bond.tensile_strength: {low: 8.0e+7, high: 2.0e+8}     # Pa, sigma_c
+  bond.cohesion: {low: 8.0e+7, high: 2.0e+8}             # Pa, c
+  bond.effective_modulus: {low: 5.8e+10, high: 1.16e+11} # Pa, E_bar
   bond.friction_angle: {low: 0.0, high: 60.0}            # deg, phi_bar
   bond.stiffness_ratio: {low: 1.5, high: 3.5}            # 1, kappa_bar
 
@@ -250,10 +252,11 @@ specimen:                      # genesis: one packing per seed, shared by all de
   install_gap_ratio: 0.05
   # Ends like the interior (docs/specimens.md; bpmpipe's defaults are off, so single runs
   # and the golden values keep the earlier genesis).  Without them 85 % of a default UCS
-  # test's pre-peak breaks lie in the two end quarters (16 seeds at 13.5: 49 %): the layer
-  # grown against each cap has 20 % fewer bonds per ball, and the last servo bonded a
-  # packing still relaxing (locked-in stress 0.63-0.76 of its target by seed).
-  balanced_servo: true         # shrink no faster than grown, caps even, 25 checks at target
+  # test's pre-peak breaks lie in the two end quarters: the layer grown against each cap
+  # has 20 % fewer bonds per ball, and the packing was bonded after a settle in which it
+  # flows once the servo stops (its stress falling, its overlaps graded along the axis).
+  balanced_servo: true         # shrink no faster than grown; caps and 10 height bands even
+                               # for 25 checks at the target; bonded at the servo's stop
   match_ends: true             # each end layer bonded to the interior's coordination
 
 test:                          # the virtual UCS test

@@ -42,7 +42,7 @@ from bpmpipe.lab.labsummary import summarize
 SCALING = {"default": (1.41, 0.79), "ci": (0.86, 0.62)}
 
 #: relative half-width of the strength and modulus ranges: the default campaign's
-#: (sigma_c 100-250 MPa about 175: 0.43; E_bar 60-120 GPa about 90: 1/3), wide enough
+#: (sigma_c 80-200 MPa about 140: 0.43; E_bar 58-116 GPa about 87: 1/3), wide enough
 #: that the scaling's error (a few per cent between seeds and sizes) keeps the targets
 #: well inside the factorial cube
 RELATIVE_HALF_WIDTH = {"strength": 0.43, "modulus": 1.0 / 3.0}
