@@ -9,6 +9,7 @@ specimen:
   resolution: 7.0
   # the earlier genesis: the gap benchmark's signatures and spent seeds (docs/gap.md) were
   # all measured on its specimens
+  even_cloud: false
   balanced_servo: false
   match_ends: false
 test:

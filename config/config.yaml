@@ -255,6 +255,7 @@ specimen:                      # genesis: one packing per seed, shared by all de
   # test's pre-peak breaks lie in the two end quarters: the layer grown against each cap
   # has 20 % fewer bonds per ball, and the packing was bonded after a settle in which it
   # flows once the servo stops (its stress falling, its overlaps graded along the axis).
+  even_cloud: true             # every height band of the initial cloud gets its share
   balanced_servo: true         # shrink no faster than grown; caps and 10 height bands even
                                # for 25 checks at the target; bonded at the servo's stop
   match_ends: true             # each end layer bonded to the interior's coordination

@@ -132,6 +132,9 @@ SPECS = {
         6.2e10, "Pa", "contact modulus used during packing (fixed: keeps genesis factor-free)"
     ),
     "specimen.seed": Spec(1, "", "packing seed", low=0, low_open=False, kind=int),
+    "specimen.even_cloud": Spec(
+        False, "", "genesis's initial cloud gives every height band its share of the solid "
+        "volume (docs/specimens.md)", kind=bool),
     "specimen.balanced_servo": Spec(
         False, "", "genesis's last servo shrinks the jammed packing no faster than it grew, "
         "evens the two caps' forces and the contact overlap of ten height bands, and the "

@@ -1,6 +1,6 @@
 """End layers bonded to the interior's coordination: exact answers on a lattice, nearest
-pairs first; the balanced servo's height bands against a slow reference; and genesis with
-the balanced servo and matched ends on a small specimen."""
+pairs first; the even cloud's heights; the balanced servo's height bands against a slow
+reference; and genesis with all three switches on a small specimen."""
 
 import json
 import math
@@ -15,9 +15,15 @@ from bpmpipe.specimen.ends import END_LAYER_DIAMETERS, match_end_coordination
 from bpmpipe.specimen.genesis import (
     BALANCE_BANDS,
     BALANCED_TOLERANCE,
+    CLOUD_RADIUS_FRACTION,
+    EVEN_CLOUD_SPREAD,
+    _cloud,
     band_centres,
     band_overlap_strain,
+    even_heights,
     make_specimen,
+    particle_count,
+    radius_bounds,
 )
 
 SPACING = 1.0  # balls of radius 0.5 touching on a simple cubic lattice
@@ -99,10 +105,48 @@ def test_too_few_candidates_bonds_all_of_them_and_says_so():
     assert math.isnan(summary["bottom"]["last_gap_ratio"])
 
 
+def test_even_heights_share_the_height_by_volume():
+    rng = np.random.default_rng(4)
+    # equal radii: the first tries are the n equal shares' middles, in a random order
+    z = even_heights(rng, np.full(50, 0.1), 10.0, 8)
+    np.testing.assert_allclose(np.sort(z[:, 0]), 0.1 + (np.arange(50) + 0.5) / 50 * 9.8,
+                               rtol=1e-14)
+    assert not (np.diff(z[:, 0]) > 0).all()
+    # unequal radii: later tries within the spread of the first, all inside the height
+    radius = rng.uniform(0.05, 0.15, 200)
+    z = even_heights(rng, radius, 10.0, 8)
+    assert (np.abs(z[:, 1:] - z[:, :1]) <= EVEN_CLOUD_SPREAD * radius[:, None]).all()
+    assert (z >= radius[:, None]).all() and (z <= 10.0 - radius[:, None]).all()
+    assert np.ptp(z[:, 1:] - z[:, :1]) > 0.0
+
+
+def _cloud_centroid(seed, even):
+    """Height of the volume centroid of genesis's cloud at resolution 20, over the
+    height (as make_specimen draws it)."""
+    p = params.resolve([("specimen.resolution", 20)])
+    diameter = p["specimen.diameter"]
+    height = 2.0 * diameter
+    r_min, r_max = radius_bounds(diameter, 20, p["specimen.radius_ratio"])
+    n = particle_count(math.pi * (0.5 * diameter) ** 2 * height, r_min, r_max)
+    rng = np.random.default_rng(seed)
+    radius = rng.uniform(r_min, r_max, n) * CLOUD_RADIUS_FRACTION
+    pos = _cloud(rng, radius, 0.5 * diameter, height, even=even)
+    return float((pos[:, 2] * radius**3).sum() / (radius**3).sum() / height)
+
+
+def test_the_even_cloud_centres_the_volume_a_random_cloud_leaves_off_centre():
+    # seed 1 at resolution 20 (measured): the random cloud's volume centroid is 0.26 % of
+    # the height above the middle, and its packing ends 0.7 % less porous in the top
+    # quarter than in the bottom one (docs/specimens.md)
+    assert _cloud_centroid(1, even=False) - 0.5 > 2e-3
+    assert abs(_cloud_centroid(1, even=True) - 0.5) < 3e-4
+
+
 @pytest.fixture(scope="module")
 def balanced():
     return make_specimen(params.resolve([("specimen.resolution", 8), ("specimen.seed", 3),
                                          ("specimen.install_gap_ratio", 0.05),
+                                         ("specimen.even_cloud", "true"),
                                          ("specimen.balanced_servo", "true"),
                                          ("specimen.match_ends", "true")]))
 
@@ -157,7 +201,7 @@ def test_the_vessel_band_growth_is_linear_between_band_centres():
 
 def test_balanced_matched_genesis_has_uniform_ends_and_balanced_caps(balanced):
     a = balanced.attrs
-    assert (a["balanced_servo"], a["match_ends"]) == (1, 1)
+    assert (a["even_cloud"], a["balanced_servo"], a["match_ends"]) == (1, 1, 1)
     assert a["end_bonds"] > 0 and a["end_bond_gap_ratio"] <= 0.5
     # the servo stops only with the caps and every height band within its tolerance (10 %)
     assert abs(a["servo_cap_imbalance"]) < BALANCED_TOLERANCE
@@ -202,6 +246,7 @@ def test_the_balanced_servo_evens_caps_the_plain_one_leaves_apart():
 def test_balanced_matched_genesis_is_deterministic(balanced):
     again = make_specimen(params.resolve([("specimen.resolution", 8), ("specimen.seed", 3),
                                           ("specimen.install_gap_ratio", 0.05),
+                                          ("specimen.even_cloud", "true"),
                                           ("specimen.balanced_servo", "true"),
                                           ("specimen.match_ends", "true")]))
     np.testing.assert_array_equal(again.position, balanced.position)

@@ -290,6 +290,7 @@ properties:
       install_gap_ratio: {type: number, description: "bonds installed where gap <= ratio * mean radius"}
       genesis_modulus: {type: number, description: "contact modulus during packing [Pa]"}
       seed: {type: integer, description: "not set here: seeds come from design.base_seed and validation.first_seed"}
+      even_cloud: {type: boolean, description: "genesis's initial cloud gives every height band its share of the solid volume (docs/specimens.md)"}
       balanced_servo: {type: boolean, description: "genesis's last servo shrinks no faster than it grew, evens the caps' forces and ten height bands' contact overlap, and the packing is bonded at its stop (docs/specimens.md)"}
       match_ends: {type: boolean, description: "bond each end layer of a cylinder to the interior's coordination (docs/specimens.md)"}
   test:

@@ -69,6 +69,7 @@ CI_SETTINGS = textwrap.dedent("""\
     # validation seeds and 1 per extreme; checks that the campaign runs, not the physics.
     specimen:
       resolution: 7.0
+      even_cloud: false
       balanced_servo: false
       match_ends: false
     test:

@@ -9,7 +9,9 @@ modeling support in PFC"; Potyondy & Cundall 2004, section 3.1).
    stress equals the small locked-in stress, then the packing settles.
 4. Bonds are installed at every pair with gap <= the installation gap.
 
-Two switches, off by default (docs/specimens.md): ``specimen.balanced_servo`` makes the
+Three switches, off by default (docs/specimens.md): ``specimen.even_cloud`` gives every
+height band of the cloud of step 1 its share of the solid volume (a random cloud's
+surplus at one end stays there through genesis); ``specimen.balanced_servo`` makes the
 servo of step 3 shrink no faster than it grew, even the two caps' forces and the mean
 contact overlap of every height band before it stops, and bonds the packing at that
 stop instead of after the settle;
@@ -67,6 +69,9 @@ BALANCED_CHECKS = 25
 #: on the caps and stress alone: 80-98 k steps instead of 6-25 k at resolution 13.5, and
 #: the packing crept denser meanwhile (porosity 0.408 against 0.414-0.417)
 BALANCED_TOLERANCE = 0.1
+#: ``specimen.even_cloud``: a sphere's later tries lie within this many of its radii of
+#: its first, in height
+EVEN_CLOUD_SPREAD = 2.0
 #: ``specimen.balanced_servo`` evens the mean contact overlap strain of this many height
 #: bands (about 1,400 balls each at resolution 20, 430 at 13.5)
 BALANCE_BANDS = 10
@@ -227,12 +232,38 @@ def first_free_centres(candidates, radius, cell, dims, head, link, pos):
     return n
 
 
-def _cloud(rng, radius, vessel_r, height, tries=64):
-    """Non-overlapping random centres inside the vessel (random sequential addition)."""
+def even_heights(rng, radius, height, tries):
+    """Candidate heights (n, tries) that give every height band its share of the volume.
+
+    The spheres are taken in a random order and each one's first candidate is the middle
+    of its share of the total volume along the height (its cumulative volume fraction,
+    mapped onto the heights its centre can take, ``radius`` to ``height - radius``); its
+    later tries lie within :data:`EVEN_CLOUD_SPREAD` of its radii of the first.  So the
+    spheres placed at their first try fill the height evenly, to within one sphere.
+    """
+    n = len(radius)
+    order = rng.permutation(n)
+    volume = radius[order] ** 3
+    share = (np.cumsum(volume) - 0.5 * volume) / volume.sum()
+    first = np.empty(n)
+    first[order] = radius[order] + share * (height - 2.0 * radius[order])
+    later = np.minimum(1, np.arange(tries))[None, :]    # 0 for the first try, 1 after
+    z = first[:, None] + (rng.uniform(-EVEN_CLOUD_SPREAD, EVEN_CLOUD_SPREAD, (n, tries))
+                          * radius[:, None] * later)
+    return np.clip(z, radius[:, None], height - radius[:, None])
+
+
+def _cloud(rng, radius, vessel_r, height, tries=64, even=False):
+    """Non-overlapping random centres inside the vessel (random sequential addition);
+    with ``even`` (``specimen.even_cloud``) at the heights of :func:`even_heights`."""
     n = len(radius)
     rho = (vessel_r - radius[:, None]) * np.sqrt(rng.uniform(0.0, 1.0, (n, tries)))
     theta = rng.uniform(0.0, 2.0 * math.pi, (n, tries))
+    # drawn in either case, so the horizontal positions and the seed's later draws of the
+    # earlier genesis are unchanged by the switch's code
     z = rng.uniform(radius[:, None], height - radius[:, None], (n, tries))
+    if even:
+        z = even_heights(rng, radius, height, tries)
     # shifted so every coordinate is >= 0 for the cell grid
     candidates = np.stack([rho * np.cos(theta) + vessel_r, rho * np.sin(theta) + vessel_r, z],
                           axis=-1)
@@ -351,7 +382,7 @@ def make_specimen(params: dict, progress: Callable[[str], None] | None = None) -
     n = particle_count(math.pi * vessel_r**2 * height, r_min, r_max)
     rng = np.random.default_rng(params["specimen.seed"])
     radius = rng.uniform(r_min, r_max, n) * CLOUD_RADIUS_FRACTION
-    pos = _cloud(rng, radius, vessel_r, height)
+    pos = _cloud(rng, radius, vessel_r, height, even=params["specimen.even_cloud"])
 
     density = params["material.density"]
     target = params["specimen.locked_in_stress"]
@@ -449,6 +480,7 @@ def make_specimen(params: dict, progress: Callable[[str], None] | None = None) -
         "genesis_steps": steps,
         "servo_cap_imbalance": servo_imbalance,
         "cap_imbalance": imbalance,
+        "even_cloud": int(params["specimen.even_cloud"]),
         "balanced_servo": int(params["specimen.balanced_servo"]),
         "match_ends": int(params["specimen.match_ends"]),
     }
