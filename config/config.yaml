@@ -86,11 +86,12 @@ weights: {}
 # MPa, E_bar = 90 GPa give UCS 208 MPa, E 68.7 GPa; sigma_c = c = 275 MPa, E_bar = 120
 # GPa give UCS 321 +/- 10 MPa, E 91 GPa (8 seeds).  So UCS ~ 1.17 sigma_c and E ~ 0.76
 # E_bar, and the Lac du Bonnet targets sat near the centre of ranges of 100-250 MPa and
-# 60-120 GPa.  With the genesis switches of `specimen:` that centre gave UCS 246.7 MPa,
-# E 71.5 GPa (6 seeds): UCS ~ 1.41 sigma_c, E ~ 0.79 E_bar, and the pick's sigma_c sat
-# at the factorial cube's lower edge.  So the ranges below are centred on the targets by
-# that scaling, with the same relative widths, as `bpmpipe init` centres them
-# (docs/specimens.md).
+# 60-120 GPa.  With the first version of the genesis switches that centre gave UCS
+# 246.7 MPa, E 71.5 GPa (6 seeds): UCS ~ 1.41 sigma_c, E ~ 0.79 E_bar, and the pick's
+# sigma_c sat at the factorial cube's lower edge.  So the ranges below are centred on
+# the targets by that scaling, with the same relative widths, as `bpmpipe init` centres
+# them; with the three switches of `specimen:` their centre gives UCS 194.8 MPa, E 68.8
+# GPa (6 seeds) and the pick lies near it (docs/specimens.md).
 # -------------------------------------------------------------------------------------
 factors:
   bond.tensile_strength: {low: 8.0e+7, high: 2.0e+8}     # Pa, sigma_c
