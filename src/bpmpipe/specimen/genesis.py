@@ -259,8 +259,8 @@ def _cloud(rng, radius, vessel_r, height, tries=64, even=False):
     n = len(radius)
     rho = (vessel_r - radius[:, None]) * np.sqrt(rng.uniform(0.0, 1.0, (n, tries)))
     theta = rng.uniform(0.0, 2.0 * math.pi, (n, tries))
-    # drawn in either case, so the horizontal positions and the seed's later draws of the
-    # earlier genesis are unchanged by the switch's code
+    # drawn with the switch too: the specimens measured with it (docs/specimens.md) came
+    # from this sequence of draws
     z = rng.uniform(radius[:, None], height - radius[:, None], (n, tries))
     if even:
         z = even_heights(rng, radius, height, tries)
